@@ -1,0 +1,151 @@
+"""Command line of the grader: ``python autograder.py`` and ``python -m autograder``.
+
+Kept light: parsing flags and printing help import nothing beyond the standard library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from autograder.errors import GraderError
+from autograder.paths import ROOT, STUDENT_DIR, TEST_DIR, shown
+
+EXIT_PASSED, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
+
+INSTRUCTOR_COMMANDS = ("generate", "verify")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that answers a bad flag with the usage and the list of questions (exit 2)."""
+
+    test_dir = TEST_DIR
+
+    def error(self, message):
+        self.print_usage(sys.stderr)
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        _print_question_list(self.test_dir, sys.stderr)
+        raise SystemExit(EXIT_ERROR)
+
+
+def _print_question_list(test_dir: str, stream) -> None:
+    from autograder import discovery
+
+    ids = discovery.question_ids(test_dir)
+    if ids:
+        stream.write(f"questions: {' '.join(ids)}\n")
+
+
+def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog=prog,
+        description="Grade the reinforcement learning agents in student/ (or another folder).",
+        epilog="Exit codes: 0 every test passed, 1 some test failed, 2 the grader could not run.",
+    )
+    parser.add_argument(
+        "-q", "--question", action="append", metavar="QUESTION",
+        help="grade only this question (repeatable, or comma-separated: -q q1,q2)",
+    )
+    parser.add_argument("-t", "--test", metavar="TEST_FILE",
+                        help="run one test file, from anywhere (one point by default)")
+    parser.add_argument("--student-dir", default=None, metavar="DIR",
+                        help="the folder of agent files to grade (default: student/)")
+    parser.add_argument("--test-dir", default=None, metavar="DIR",
+                        help="the folder of questions (default: test_cases/)")
+    parser.add_argument("--json", metavar="PATH", help="also write a JSON report ('-': stdout)")
+    parser.add_argument("--no-color", action="store_true", help="no colour in the report")
+    parser.add_argument("--list", action="store_true", help="list the questions and exit")
+    parser.add_argument("--timeout", type=float, metavar="SECONDS",
+                        help="time limit per test, instead of each test's own")
+    parser.add_argument("--self-test", action="store_true",
+                        help="set up with the dev extra and run the framework's own tests "
+                        "(arguments after it go to pytest)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in INSTRUCTOR_COMMANDS:
+        from autograder import instructor
+
+        return instructor.main(argv)
+    pytest_args = []
+    if "--self-test" in argv:
+        position = argv.index("--self-test")
+        argv, pytest_args = argv[: position + 1], argv[position + 1 :]
+    parser = build_parser()
+    _Parser.test_dir = _peek_test_dir(argv)
+    args = parser.parse_args(argv)
+    try:
+        if args.list:
+            return _list(args)
+        from autograder import bootstrap
+
+        try:
+            bootstrap.ensure(dev=args.self_test)
+        except bootstrap.SetupFailed as error:
+            print(f"rlgrade: setting up failed: {error}", file=sys.stderr)
+            return EXIT_ERROR
+        if args.self_test:
+            return _self_test(pytest_args)
+        return _grade(args)
+    except GraderError as error:
+        print(f"rlgrade: {error.describe()}", file=sys.stderr)
+        return EXIT_ERROR
+
+
+def _peek_test_dir(argv):
+    for index, arg in enumerate(argv):
+        if arg == "--test-dir" and index + 1 < len(argv):
+            return argv[index + 1]
+        if arg.startswith("--test-dir="):
+            return arg.split("=", 1)[1]
+    return TEST_DIR
+
+
+def _list(args) -> int:
+    from autograder import discovery
+    from autograder.report import points
+
+    for qid, title, value in discovery.question_titles(args.test_dir or TEST_DIR):
+        print(f"{qid:<6} {points(value):>4} points  {title}")
+    return EXIT_PASSED
+
+
+def _self_test(pytest_args: list[str]) -> int:
+    import subprocess
+
+    command = [sys.executable, "-m", "pytest", os.path.join(ROOT, "tests"), *pytest_args]
+    return subprocess.run(command, cwd=ROOT, check=False).returncode
+
+
+def _selected(args) -> list[str] | None:
+    if not args.question:
+        return None
+    return [part for value in args.question for part in value.split(",") if part]
+
+
+def _grade(args) -> int:
+    from autograder import discovery, grading, report
+
+    student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
+    if not os.path.isdir(student_dir):
+        raise GraderError("the student folder does not exist", shown(student_dir))
+    if args.test:
+        questions = [discovery.single_test(args.test)]
+    else:
+        questions = discovery.discover(args.test_dir or TEST_DIR, _selected(args))
+    to_stdout = args.json == "-"
+    text = report.TextReport(
+        stream=sys.stderr if to_stdout else sys.stdout,
+        color=False if args.no_color else None,
+    )
+    text.write(f"Grading {shown(student_dir)}")
+    text.write()
+    options = grading.Options(agent_dir=student_dir, timeout_s=args.timeout)
+    result = grading.grade(questions, options, on_question=text.question)
+    text.total(result)
+    if args.json:
+        report.write_json(result, args.json)
+    return EXIT_PASSED if result.all_passed else EXIT_FAILED

@@ -1,0 +1,93 @@
+"""Comparing an agent's outputs with a test's expectations.
+
+A number passes when ``|actual - expected| <= max(abs, rel * |expected|)`` with the
+tolerance stored in the test (default 1e-6 for both). A greedy action passes when it is
+in the listed set of acceptable actions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from autograder.protocol import describe_output, format_number, show_state, state_key
+
+DEFAULT_TOLERANCE = {"abs": 1e-6, "rel": 1e-6}
+
+
+def tolerance_of(data: dict) -> tuple[float, float]:
+    tolerance = {**DEFAULT_TOLERANCE, **data.get("tolerance", {})}
+    return float(tolerance["abs"]), float(tolerance["rel"])
+
+
+def close(actual, expected: float, tolerance: tuple[float, float]) -> bool:
+    if not isinstance(actual, float):
+        return False
+    absolute, relative = tolerance
+    return abs(actual - expected) <= max(absolute, relative * abs(expected))
+
+
+@dataclass
+class Mismatch:
+    what: str  # "value", "qvalue", "policy", "missing"
+    state: object
+    action: object
+    expected: object
+    actual: object
+
+    def describe(self, hide_expected: bool = False) -> str:
+        state = show_state(self.state)
+        if self.what == "value":
+            subject = f"V({state})"
+        elif self.what == "qvalue":
+            subject = f"Q({state}, {self.action!r})"
+        else:
+            subject = f"the greedy action at {state}"
+        actual = describe_output(self.actual)
+        if self.what == "policy":
+            choices = " or ".join(repr(a) for a in self.expected)
+            expected = f"expected {choices}"
+        else:
+            expected = f"expected {format_number(self.expected)}"
+        if hide_expected:
+            return f"{subject} is wrong: got {actual}"
+        return f"{subject}: {expected}, got {actual}"
+
+
+def index_outputs(outputs: dict) -> dict:
+    """Turn lists of ``[state, value]`` etc. from the worker into lookup tables."""
+    return {
+        "values": {state_key(s): v for s, v in outputs.get("values", [])},
+        "qvalues": {(state_key(s), a): q for s, a, q in outputs.get("qvalues", [])},
+        "policy": {state_key(s): a for s, a in outputs.get("policy", [])},
+    }
+
+
+def compare_checkpoint(expected: dict, actual: dict, tolerance) -> list[Mismatch]:
+    """Every difference between a checkpoint's expectations and indexed outputs."""
+    mismatches = []
+    for entry in expected.get("values", []):
+        key = state_key(entry["state"])
+        got = actual["values"].get(key, {"__type__": "nothing", "repr": "no value"})
+        if not close(got, entry["value"], tolerance):
+            mismatches.append(Mismatch("value", key, None, entry["value"], got))
+    for entry in expected.get("qvalues", []):
+        key = (state_key(entry["state"]), entry["action"])
+        got = actual["qvalues"].get(key, {"__type__": "nothing", "repr": "no value"})
+        if not close(got, entry["value"], tolerance):
+            mismatches.append(Mismatch("qvalue", key[0], key[1], entry["value"], got))
+    for entry in expected.get("policy", []):
+        key = state_key(entry["state"])
+        got = actual["policy"].get(key, {"__type__": "nothing", "repr": "no action"})
+        if isinstance(got, dict) or got not in entry["actions"]:
+            mismatches.append(Mismatch("policy", key, None, entry["actions"], got))
+    return mismatches
+
+
+def summarize(mismatches: list[Mismatch], label: str, hide_expected=False) -> str:
+    """One paragraph: the first wrong number, where, and how many others."""
+    first = mismatches[0].describe(hide_expected)
+    more = len(mismatches) - 1
+    text = f"{label}: {first}"
+    if more:
+        text += f" (and {more} more difference{'s' if more > 1 else ''})"
+    return text

@@ -1,0 +1,24 @@
+"""Errors that stop the grader before or while grading (exit code 2)."""
+
+
+class GraderError(Exception):
+    """The grader cannot run: a bad flag, a malformed or missing test case, no student folder.
+
+    ``path`` names the file, ``field`` the place inside it (a dotted path such as
+    ``checkpoints[2].values[0].state``).
+    """
+
+    def __init__(self, message: str, path: str | None = None, field: str | None = None):
+        self.path = path
+        self.field = field
+        self.reason = message
+        super().__init__(self.describe())
+
+    def describe(self) -> str:
+        parts = []
+        if self.path:
+            parts.append(self.path)
+        if self.field:
+            parts.append(f"field {self.field}")
+        prefix = ": ".join(parts)
+        return f"{prefix}: {self.reason}" if prefix else self.reason

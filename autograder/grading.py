@@ -1,0 +1,126 @@
+"""Grading questions: one worker per question, scores decided here, never by agent code."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from autograder import kinds
+from autograder.discovery import Question
+from autograder.results import QuestionResult, Report, TestResult
+from autograder.worker import Worker
+
+DEFAULT_TIMEOUT_S = 30.0
+
+
+@dataclass
+class Options:
+    agent_dir: str
+    timeout_s: float | None = None  # overrides every test's own limit when set
+    hide_expected: bool = False
+
+
+class Session:
+    """What a kind's ``grade`` uses to run agent code: one worker, reused within a question."""
+
+    def __init__(self, options: Options):
+        self.options = options
+        self.worker = Worker(options.agent_dir)
+
+    @property
+    def hide_expected(self) -> bool:
+        return self.options.hide_expected
+
+    def timeout_for(self, test) -> float:
+        if self.options.timeout_s is not None:
+            return self.options.timeout_s
+        return float(test.timeout_s or DEFAULT_TIMEOUT_S)
+
+    def run(self, test, payload: dict) -> dict:
+        request = {"kind": test.kind, "payload": payload}
+        return self.worker.call(request, self.timeout_for(test))
+
+    def close(self) -> None:
+        self.worker.stop()
+
+
+def grade_question(question: Question, options: Options, skip_reason: str = "") -> QuestionResult:
+    started = time.perf_counter()
+    results = []
+    session = None if skip_reason else Session(options)
+    try:
+        for test in question.tests:
+            test_started = time.perf_counter()
+            if skip_reason:
+                outcome_passed, message, output, details = False, skip_reason, "", {}
+            else:
+                outcome = kinds.get(test.kind).grade(test, session)
+                outcome_passed, message = outcome.passed, outcome.message
+                output, details = outcome.output, outcome.details
+            results.append(
+                TestResult(
+                    id=test.id,
+                    description=test.description,
+                    passed=outcome_passed,
+                    score=0.0,
+                    max_score=0.0,
+                    message=message,
+                    duration_s=time.perf_counter() - test_started,
+                    output=output,
+                    details=details,
+                )
+            )
+    finally:
+        if session is not None:
+            session.close()
+    score = _score(question, results)
+    return QuestionResult(
+        id=question.id,
+        title=question.title,
+        score=score,
+        max_score=question.points,
+        tests=results,
+        note=skip_reason,
+        duration_s=time.perf_counter() - started,
+    )
+
+
+def _score(question: Question, results: list[TestResult]) -> float:
+    """Set each test's share of the question's points; return the question's score."""
+    weights = [test.points for test in question.tests]
+    total = sum(weights)
+    for result, weight in zip(results, weights):
+        share = question.points * weight / total if total else 0.0
+        result.max_score = share
+        result.score = share if result.passed else 0.0
+    if not results:
+        return 0.0
+    if question.scoring == "all_or_nothing":
+        all_passed = all(result.passed for result in results)
+        if not all_passed:
+            for result in results:
+                result.score = 0.0
+        return question.points if all_passed else 0.0
+    return round(sum(result.score for result in results), 9)
+
+
+def grade(questions: list[Question], options: Options, on_question=None) -> Report:
+    """Grade questions in order; ``on_question(result)`` is called after each."""
+    started = time.perf_counter()
+    finished: dict[str, QuestionResult] = {}
+    results = []
+    for question in questions:
+        unmet = [
+            dep
+            for dep in question.depends_on
+            if dep in finished and finished[dep].score < finished[dep].max_score
+        ]
+        reason = ""
+        if unmet:
+            reason = f"skipped: it builds on {', '.join(unmet)}, which did not get full marks"
+        result = grade_question(question, options, reason)
+        finished[question.id] = result
+        results.append(result)
+        if on_question is not None:
+            on_question(result)
+    return Report(results, time.perf_counter() - started)

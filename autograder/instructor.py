@@ -1,0 +1,212 @@
+"""Instructor tools: ``python -m autograder generate`` and ``verify``.
+
+``generate QUESTION ...`` reads ``test_cases/specs/QUESTION.json`` (a question's title,
+points and the inputs of each test), computes every expectation with the agents in
+``reference/`` (run in a worker, exactly as students' code is) and writes
+``test_cases/QUESTION/``. The same spec gives the same bytes. Files that would change are
+not overwritten without ``--force``.
+
+``verify`` checks every test file against its schema and re-derives its expectations from
+the reference; any difference is reported with the file and the field (exit 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import sys
+
+from autograder import compare, discovery, jsonfmt, kinds, schema
+from autograder.errors import GraderError
+from autograder.paths import REFERENCE_DIR, SPEC_DIR, TEST_DIR, shown
+from autograder.protocol import show_state, state_key
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m autograder")
+    commands = parser.add_subparsers(dest="command", required=True)
+    gen = commands.add_parser("generate", help="write test cases from specs and the reference")
+    gen.add_argument("questions", nargs="*", metavar="QUESTION")
+    gen.add_argument("--all", action="store_true", help="every spec in the spec folder")
+    gen.add_argument("--force", action="store_true", help="overwrite files that change")
+    gen.add_argument("--spec-dir", default=SPEC_DIR)
+    gen.add_argument("--test-dir", default=TEST_DIR)
+    gen.add_argument("--reference-dir", default=REFERENCE_DIR)
+    ver = commands.add_parser("verify", help="check every test case against schema and reference")
+    ver.add_argument("questions", nargs="*", metavar="QUESTION")
+    ver.add_argument("--test-dir", default=TEST_DIR)
+    ver.add_argument("--reference-dir", default=REFERENCE_DIR)
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "generate":
+            return generate_command(args)
+        return verify_command(args)
+    except GraderError as error:
+        print(f"rlgrade: {error.describe()}", file=sys.stderr)
+        return 2
+
+
+# -- generate ----------------------------------------------------------------------
+class ReferenceRunner:
+    """Runs kinds' payloads with the reference agents, in a worker like any agent code."""
+
+    def __init__(self, reference_dir: str):
+        from autograder.worker import Worker
+
+        self.worker = Worker(reference_dir)
+        self.where = ""
+
+    def __call__(self, kind: str):
+        def run(payload):
+            response = self.worker.call({"kind": kind, "payload": payload}, timeout=600)
+            if not response["ok"]:
+                raise GraderError(
+                    f"the reference failed: {response['error'].get('message')}", self.where
+                )
+            return response["result"]
+
+        return run
+
+    def close(self):
+        self.worker.stop()
+
+
+def build_test(spec: dict, runner: ReferenceRunner, where: str) -> dict:
+    """A complete test file from one test spec (its inputs)."""
+    data = {"schema": "rlgrade.test/1"}
+    data.update({key: value for key, value in spec.items() if key != "file"})
+    kind = kinds.get(data.get("kind"))
+    data = kind.skeleton(_with_checkpoints(data))
+    runner.where = where
+    data = kind.generate(data, runner(data["kind"]))
+    schema.validate(data, "test", where)
+    schema.validate(data, data["kind"], where)
+    return data
+
+
+def _with_checkpoints(data: dict) -> dict:
+    # A spec may list checkpoints as plain iteration counts: [0, 1, 2, 100].
+    checkpoints = data.get("checkpoints", [])
+    data["checkpoints"] = [
+        {"iterations": cp} if isinstance(cp, int) else cp for cp in checkpoints
+    ]
+    return data
+
+
+def render_question(spec: dict, where: str) -> dict:
+    question = {"schema": "rlgrade.question/1"}
+    question.update(spec.get("question", {}))
+    schema.validate(question, "question", where + " (question)")
+    return question
+
+
+def generate_command(args) -> int:
+    names = list(args.questions)
+    if args.all:
+        names = sorted(
+            (name[:-5] for name in os.listdir(args.spec_dir) if name.endswith(".json")),
+            key=discovery.natural_key,
+        )
+    if not names:
+        raise GraderError("name the questions to generate, or give --all")
+    runner = ReferenceRunner(args.reference_dir)
+    changed_without_force = []
+    try:
+        for name in names:
+            spec_path = os.path.join(args.spec_dir, f"{name}.json")
+            spec = discovery.read_json(spec_path)
+            where = shown(spec_path)
+            files = {"question.json": render_question(spec, where)}
+            for index, test_spec in enumerate(spec.get("tests", [])):
+                if "file" not in test_spec:
+                    raise GraderError("each test needs a file name", where, f"tests[{index}].file")
+                files[test_spec["file"]] = build_test(
+                    copy.deepcopy(test_spec), runner, f"{where} tests[{index}]"
+                )
+            folder = os.path.join(args.test_dir, name)
+            os.makedirs(folder, exist_ok=True)
+            for file_name, content in files.items():
+                status = _write(os.path.join(folder, file_name), jsonfmt.dumps(content),
+                                args.force)
+                if status == "kept":
+                    changed_without_force.append(os.path.join(folder, file_name))
+                print(f"{status:>9}  {shown(os.path.join(folder, file_name))}")
+    finally:
+        runner.close()
+    if changed_without_force:
+        print(
+            f"{len(changed_without_force)} file(s) would change and were left as they are; "
+            "run again with --force to overwrite them.",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _write(path: str, text: str, force: bool) -> str:
+    if os.path.exists(path):
+        with open(path, encoding="utf-8") as handle:
+            if handle.read() == text:
+                return "unchanged"
+        if not force:
+            return "kept"
+        status = "updated"
+    else:
+        status = "written"
+    with open(path, "w", encoding="utf-8", newline="\n") as handle:
+        handle.write(text)
+    return status
+
+
+# -- verify ------------------------------------------------------------------------
+def verify_command(args) -> int:
+    questions = discovery.discover(args.test_dir, args.questions or None)
+    runner = ReferenceRunner(args.reference_dir)
+    count = 0
+    try:
+        for question in questions:
+            for test in question.tests:
+                verify_test(test, runner)
+                count += 1
+    finally:
+        runner.close()
+    print(f"verified {count} test files in {len(questions)} questions against the reference")
+    return 0
+
+
+def verify_test(test, runner: ReferenceRunner) -> None:
+    """Raise GraderError when the reference disagrees with what the file expects."""
+    kind = kinds.get(test.kind)
+    where = shown(test.path)
+    runner.where = where
+    derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
+    tolerance = compare.tolerance_of(test.data)
+    for index, (stored, fresh) in enumerate(
+        zip(test.data["checkpoints"], derived["checkpoints"])
+    ):
+        for name in ("values", "qvalues", "policy"):
+            table = {_entry_key(e): e for e in fresh.get(name, [])}
+            for position, entry in enumerate(stored.get(name, [])):
+                field = f"checkpoints[{index}].{name}[{position}]"
+                other = table.get(_entry_key(entry))
+                if other is None:
+                    raise GraderError("the reference has no such entry", where, field)
+                if name == "policy":
+                    if sorted(map(str, entry["actions"])) != sorted(map(str, other["actions"])):
+                        raise GraderError(
+                            f"acceptable actions at {show_state(entry['state'])} are "
+                            f"{entry['actions']}, the reference's are {other['actions']}",
+                            where,
+                            field,
+                        )
+                elif not compare.close(float(other["value"]), entry["value"], tolerance):
+                    raise GraderError(
+                        f"expects {entry['value']!r}, the reference computes {other['value']!r}",
+                        where,
+                        field,
+                    )
+
+
+def _entry_key(entry: dict):
+    return (state_key(entry["state"]), entry.get("action"))

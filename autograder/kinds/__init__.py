@@ -1,0 +1,20 @@
+"""The test kinds. Each kind is one module with three functions:
+
+``check(data, where)``
+    semantic checks of a test file beyond its schema (in the grader process);
+``work(payload, ctx)``
+    runs agent code on the inputs and returns its outputs (in the worker process only);
+``grade(test, session)``
+    builds the inputs, asks the worker for outputs and compares them with the test's
+    expectations (in the grader process), returning an :class:`autograder.results.Outcome`.
+"""
+
+import importlib
+
+KINDS = ("value_iteration",)
+
+
+def get(kind: str):
+    if kind not in KINDS:
+        raise KeyError(kind)
+    return importlib.import_module(f"{__name__}.{kind}")

@@ -1,0 +1,119 @@
+"""Pieces shared by the test kinds."""
+
+from __future__ import annotations
+
+from autograder import compare
+from autograder.errors import GraderError
+from autograder.protocol import decode_state, encode_action, encode_number, encode_state
+
+
+def check_gridworld(environment: dict, where: str):
+    """The Gridworld of a test file's environment, or an error naming the field."""
+    from environments.gridworld import GridError, Gridworld
+
+    try:
+        return Gridworld(
+            list(environment["grid"]),
+            noise=environment.get("noise", 0.2),
+            living_reward=environment.get("living_reward", 0.0),
+            source="grid",
+        )
+    except GridError as error:
+        raise GraderError(str(error), where, "environment.grid") from None
+
+
+def check_states(data: dict, known: set, where: str, lists=("values", "qvalues", "policy")):
+    """Every state a checkpoint names must be a state of the environment."""
+    for index, checkpoint in enumerate(data.get("checkpoints", [])):
+        for name in lists:
+            for position, entry in enumerate(checkpoint.get(name, [])):
+                if decode_state(entry["state"]) not in known:
+                    raise GraderError(
+                        f"{entry['state']!r} is not a state of this environment",
+                        where,
+                        f"checkpoints[{index}].{name}[{position}].state",
+                    )
+
+
+def build_gridworld(environment: dict):
+    """In the worker: the MDP a test describes."""
+    from environments.gridworld import Gridworld
+
+    return Gridworld(
+        list(environment["grid"]),
+        noise=environment.get("noise", 0.2),
+        living_reward=environment.get("living_reward", 0.0),
+    )
+
+
+def read_agent(agent, ctx, states, actions_of, with_values=True, with_policy=True):
+    """In the worker: the agent's values, Q-values and greedy actions for ``states``."""
+    values, qvalues, policy = [], [], []
+    for state in states:
+        shown = encode_state(state)
+        if with_values:
+            value = ctx.call(f"calling getValue({state!r})", agent.getValue, state)
+            values.append([shown, encode_number(value)])
+        for action in actions_of(state):
+            q = ctx.call(f"calling getQValue({state!r}, {action!r})", agent.getQValue, state,
+                         action)
+            qvalues.append([shown, action, encode_number(q)])
+        if with_policy:
+            best = ctx.call(f"calling getPolicy({state!r})", agent.getPolicy, state)
+            policy.append([shown, encode_action(best)])
+    return {"values": values, "qvalues": qvalues, "policy": policy}
+
+
+def error_message(error: dict) -> str:
+    message = error.get("message", "the agent failed")
+    trace = error.get("traceback")
+    if trace:
+        message += "\n" + trace
+    return message
+
+
+def first_failing(checkpoints, outputs, tolerance, label_of, hide_expected=False):
+    """The summary of the first checkpoint that differs, or None when all agree."""
+    for position, (checkpoint, output) in enumerate(zip(checkpoints, outputs)):
+        mismatches = compare.compare_checkpoint(
+            checkpoint, compare.index_outputs(output), tolerance
+        )
+        if mismatches:
+            label = label_of(position, checkpoint)
+            return compare.summarize(mismatches, label, hide_expected), position, mismatches
+    return None
+
+
+def expectations(output: dict, tolerance, values=True, qvalues=True, policy=True) -> dict:
+    """Checkpoint expectations from the reference's outputs.
+
+    The acceptable greedy actions of a state are every action whose Q-value is within the
+    tolerance of the best (ties are common: at iteration 0 every move ties); a state with
+    no legal action accepts only None.
+    """
+    for _, number in output["values"]:
+        if not isinstance(number, float):
+            raise ValueError(f"the reference returned a value that is not a number: {number}")
+    by_state: dict = {}
+    for state, action, q in output["qvalues"]:
+        if not isinstance(q, float):
+            raise ValueError(f"the reference returned a Q-value that is not a number: {q}")
+        by_state.setdefault(decode_state(state), []).append((action, q))
+    result = {}
+    if values:
+        result["values"] = [{"state": s, "value": v} for s, v in output["values"]]
+    if qvalues:
+        result["qvalues"] = [{"state": s, "action": a, "value": q} for s, a, q in
+                             output["qvalues"]]
+    if policy:
+        entries = []
+        for state, _ in output["policy"]:
+            options = by_state.get(decode_state(state), [])
+            if not options:
+                entries.append({"state": state, "actions": [None]})
+                continue
+            best = max(q for _, q in options)
+            accepted = [a for a, q in options if compare.close(q, best, tolerance)]
+            entries.append({"state": state, "actions": accepted})
+        result["policy"] = entries
+    return result

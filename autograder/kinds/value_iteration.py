@@ -1,0 +1,87 @@
+"""Batch value iteration on a gridworld (``ValueIterationAgent``).
+
+Each checkpoint builds a fresh agent with its number of iterations on a fresh MDP, then
+reads every state's value, every legal action's Q-value and the greedy action.
+"""
+
+from __future__ import annotations
+
+from autograder import compare
+from autograder.kinds import _common
+from autograder.results import Outcome
+
+MODULE = "valueIterationAgents"
+
+
+def check(data: dict, where: str) -> None:
+    gridworld = _common.check_gridworld(data["environment"], where)
+    _common.check_states(data, set(gridworld.getStates()), where)
+
+
+def payload(data: dict) -> dict:
+    return {
+        "environment": data["environment"],
+        "agent": data["agent"],
+        "iterations": [checkpoint["iterations"] for checkpoint in data["checkpoints"]],
+    }
+
+
+def work(payload: dict, ctx) -> dict:
+    agent_spec = payload["agent"]
+    cls = ctx.load_class(MODULE, agent_spec["class"])
+    discount = agent_spec["discount"]
+    outputs = []
+    for iterations in payload["iterations"]:
+        mdp = _common.build_gridworld(payload["environment"])
+        states = mdp.getStates()
+        agent = ctx.call(
+            f"constructing {cls.__name__}(mdp, discount={discount}, iterations={iterations})",
+            cls,
+            mdp,
+            discount,
+            iterations,
+        )
+        ctx.doing = f"reading the agent after {iterations} iterations"
+        outputs.append(_common.read_agent(agent, ctx, states, mdp.getPossibleActions))
+    return {"checkpoints": outputs}
+
+
+def grade(test, session) -> Outcome:
+    data = test.data
+    response = session.run(test, payload(data))
+    if not response["ok"]:
+        return Outcome(False, _common.error_message(response["error"]), response.get("output", ""))
+    outputs = response["result"]["checkpoints"]
+    failing = _common.first_failing(
+        data["checkpoints"],
+        outputs,
+        compare.tolerance_of(data),
+        lambda position, checkpoint: f"after {checkpoint['iterations']} iterations",
+        hide_expected=session.hide_expected,
+    )
+    output = response.get("output", "")
+    if failing is None:
+        return Outcome(True, "", output)
+    message, position, mismatches = failing
+    return Outcome(
+        False,
+        message,
+        output,
+        details={"checkpoint": position, "actual": outputs[position]},
+    )
+
+
+def skeleton(data: dict) -> dict:
+    """The test's inputs without its expectations (what ``generate`` fills in)."""
+    copy = {key: value for key, value in data.items() if key != "checkpoints"}
+    copy["checkpoints"] = [{"iterations": cp["iterations"]} for cp in data["checkpoints"]]
+    return copy
+
+
+def generate(data: dict, run) -> dict:
+    """Fill in every checkpoint's expectations from the reference (``run(payload)``)."""
+    outputs = run(payload(data))["checkpoints"]
+    tolerance = compare.tolerance_of(data)
+    for checkpoint, output in zip(data["checkpoints"], outputs):
+        checkpoint.update(_common.expectations(output, tolerance))
+    return data

@@ -1,0 +1,162 @@
+"""Validation of test-case files against the published JSON Schemas.
+
+The schemas in ``test_cases/schema/`` are ordinary JSON Schema (draft 2020-12), the
+contract instructors write against. This module checks a document against them with a
+small validator for the subset of keywords those schemas use, so that grading needs no
+extra dependency and stays fast; the framework's tests check the schemas themselves and
+this validator's verdicts against the ``jsonschema`` library.
+
+Supported keywords: ``type``, ``properties``, ``required``, ``additionalProperties``,
+``items``, ``prefixItems``, ``minItems``, ``maxItems``, ``enum``, ``const``,
+``minimum``, ``maximum``, ``exclusiveMinimum``, ``minLength``, ``anyOf``, ``oneOf``,
+``$ref`` (within a file and to a sibling file). Others are ignored.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+from autograder.errors import GraderError
+from autograder.paths import SCHEMA_DIR
+
+_cache: dict[str, dict] = {}
+
+_TYPES = {
+    "object": lambda v: isinstance(v, dict),
+    "array": lambda v: isinstance(v, list),
+    "string": lambda v: isinstance(v, str),
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+    "boolean": lambda v: isinstance(v, bool),
+    "null": lambda v: v is None,
+}
+
+
+def load_schema(name: str) -> dict:
+    """The schema ``test_cases/schema/<name>.json``, read once."""
+    if name not in _cache:
+        path = os.path.join(SCHEMA_DIR, name if name.endswith(".json") else f"{name}.json")
+        try:
+            with open(path, encoding="utf-8") as handle:
+                _cache[name] = json.load(handle)
+        except FileNotFoundError:
+            raise GraderError(f"no schema file {name}", path) from None
+    return _cache[name]
+
+
+class SchemaViolation(Exception):
+    def __init__(self, field: str, message: str):
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}")
+
+
+def validate(document, schema_name: str, path: str | None = None) -> None:
+    """Raise :class:`GraderError` naming ``path`` and the field when ``document`` is invalid."""
+    schema = load_schema(schema_name)
+    try:
+        _check(document, schema, schema, "")
+    except SchemaViolation as violation:
+        raise GraderError(violation.message, path, violation.field or "(top level)") from None
+
+
+def is_valid(document, schema_name: str) -> bool:
+    try:
+        validate(document, schema_name)
+    except GraderError:
+        return False
+    return True
+
+
+def _resolve(ref: str, root: dict) -> tuple[dict, dict]:
+    file_part, _, pointer = ref.partition("#")
+    if file_part:
+        root = load_schema(file_part)
+    node = root
+    for part in filter(None, pointer.split("/")):
+        node = node[part]
+    return node, root
+
+
+def _describe(value) -> str:
+    text = json.dumps(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _join(field: str, key) -> str:
+    if isinstance(key, int):
+        return f"{field}[{key}]"
+    return f"{field}.{key}" if field else str(key)
+
+
+def _check(value, schema: dict, root: dict, field: str) -> None:
+    if "$ref" in schema:
+        target, target_root = _resolve(schema["$ref"], root)
+        _check(value, target, target_root, field)
+    expected = schema.get("type")
+    if expected is not None:
+        names = expected if isinstance(expected, list) else [expected]
+        if not any(_TYPES[name](value) for name in names):
+            raise SchemaViolation(
+                field, f"expected {' or '.join(names)}, found {_describe(value)}"
+            )
+    if "const" in schema and value != schema["const"]:
+        raise SchemaViolation(field, f"must be {_describe(schema['const'])}, not {_describe(value)}")
+    if "enum" in schema and value not in schema["enum"]:
+        choices = ", ".join(_describe(choice) for choice in schema["enum"])
+        raise SchemaViolation(field, f"{_describe(value)} is not one of {choices}")
+    if _TYPES["number"](value):
+        if "minimum" in schema and value < schema["minimum"]:
+            raise SchemaViolation(field, f"{value} is below the minimum {schema['minimum']}")
+        if "maximum" in schema and value > schema["maximum"]:
+            raise SchemaViolation(field, f"{value} is above the maximum {schema['maximum']}")
+        if "exclusiveMinimum" in schema and value <= schema["exclusiveMinimum"]:
+            raise SchemaViolation(field, f"{value} must be above {schema['exclusiveMinimum']}")
+    if isinstance(value, str) and len(value) < schema.get("minLength", 0):
+        raise SchemaViolation(field, "must not be empty")
+    if isinstance(value, dict):
+        for key in schema.get("required", ()):
+            if key not in value:
+                raise SchemaViolation(_join(field, key), "is required but missing")
+        properties = schema.get("properties", {})
+        extra = schema.get("additionalProperties", True)
+        for key, item in value.items():
+            if key in properties:
+                _check(item, properties[key], root, _join(field, key))
+            elif extra is False:
+                known = ", ".join(sorted(properties))
+                raise SchemaViolation(_join(field, key), f"unknown field (known: {known})")
+            elif isinstance(extra, dict):
+                _check(item, extra, root, _join(field, key))
+    if isinstance(value, list):
+        if len(value) < schema.get("minItems", 0):
+            raise SchemaViolation(field, f"needs at least {schema['minItems']} items")
+        if "maxItems" in schema and len(value) > schema["maxItems"]:
+            raise SchemaViolation(field, f"takes at most {schema['maxItems']} items")
+        prefix = schema.get("prefixItems", [])
+        for index, item in enumerate(value):
+            if index < len(prefix):
+                _check(item, prefix[index], root, _join(field, index))
+            elif "items" in schema:
+                if schema["items"] is False:
+                    raise SchemaViolation(field, f"takes at most {len(prefix)} items")
+                _check(item, schema["items"], root, _join(field, index))
+    for keyword in ("anyOf", "oneOf"):
+        if keyword in schema:
+            failures = []
+            for option in schema[keyword]:
+                try:
+                    _check(value, option, root, field)
+                except SchemaViolation as violation:
+                    failures.append(violation)
+            matched = len(schema[keyword]) - len(failures)
+            if matched == 0:
+                # The deepest failure usually names the real mistake.
+                deepest = max(failures, key=lambda v: len(v.field))
+                if deepest.field != field:
+                    raise deepest
+                hint = schema.get("description", "none of the allowed forms matches")
+                raise SchemaViolation(field, f"{_describe(value)}: {hint}")
+            if keyword == "oneOf" and matched > 1:
+                raise SchemaViolation(field, "matches more than one of the allowed forms")
