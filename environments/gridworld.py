@@ -82,6 +82,7 @@ def parse_grid(rows, source: str = "<grid>"):
         raise GridError(source, "a grid is a list of strings, one row each")
     parsed = []
     line_numbers = []
+    starts = []
     for line_number, text in enumerate(rows, start=1):
         if not text.strip():
             continue
@@ -91,6 +92,8 @@ def parse_grid(rows, source: str = "<grid>"):
             column = text.index(token, position) + 1
             position = column - 1 + len(token)
             cells.append(_parse_cell(token, source, line_number, column))
+            if token == START:
+                starts.append((line_number, column))
         parsed.append(cells)
         line_numbers.append(line_number)
     if not parsed:
@@ -103,12 +106,6 @@ def parse_grid(rows, source: str = "<grid>"):
                 f"ragged rows: this row has {len(cells)} cells, the first row has {width}",
                 line_number,
             )
-    starts = [
-        (line_number, index + 1)
-        for cells, line_number in zip(parsed, line_numbers)
-        for index, cell in enumerate(cells)
-        if cell == START
-    ]
     if not starts:
         raise GridError(source, "no start cell: mark one open cell with S")
     if len(starts) > 1:

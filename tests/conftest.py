@@ -1,0 +1,52 @@
+"""Shared fixtures. Hypothesis: a derandomized profile under CI, a quicker one locally."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "ci",
+    derandomize=True,
+    deadline=None,
+    max_examples=60,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", deadline=None, max_examples=40)
+settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("HYPOTHESIS_PROFILE", "dev"))
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FIXTURES = os.path.join(ROOT, "tests", "fixtures")
+
+
+def run_cli(*args, cwd=ROOT, timeout=120, module=None):
+    """Run ``python autograder.py ARGS`` (or ``python -m MODULE ARGS``); a CompletedProcess."""
+    command = [sys.executable]
+    command += ["-m", module] if module else [os.path.join(ROOT, "autograder.py")]
+    env = dict(os.environ, NO_COLOR="1")
+    return subprocess.run(
+        command + [str(a) for a in args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
+    )
+
+
+@pytest.fixture
+def cli():
+    return run_cli
+
+
+@pytest.fixture(scope="session")
+def reference_vi():
+    """The reference ValueIterationAgent class, loaded the way agent code is loaded."""
+    from environments.loading import load_agent_module
+
+    return load_agent_module(os.path.join(ROOT, "reference"), "valueIterationAgents").ValueIterationAgent

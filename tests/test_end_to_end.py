@@ -1,0 +1,271 @@
+"""``python autograder.py`` from the outside: grades, messages, reports, exit codes."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+
+from .conftest import FIXTURES, ROOT
+
+Q1 = os.path.join(ROOT, "test_cases", "q1")
+
+
+def report_of(result):
+    assert result.stdout.strip(), result.stderr
+    return json.loads(result.stdout)
+
+
+def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
+    result = cli("--json", "-")
+    assert result.returncode == 1, result.stderr
+    report = report_of(result)
+    assert report["schema"] == "rlgrade.report/1"
+    assert report["score"] == 0 and report["max_score"] > 0
+    for question in report["questions"]:
+        for test in question["tests"]:
+            assert not test["passed"]
+            assert "not implemented: ValueIterationAgent.runValueIteration" in test["message"]
+            assert "valueIterationAgents.py, line" in test["message"]
+
+
+def test_reference_gets_full_marks(cli):
+    result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
+    assert result.returncode == 0, result.stderr
+    report = report_of(result)
+    assert report["score"] == report["max_score"] == 6
+    assert all(t["passed"] and t["score"] == 1 for q in report["questions"] for t in q["tests"])
+    assert {"id", "title", "score", "max_score", "tests"} <= set(report["questions"][0])
+    assert {"id", "passed", "score", "max_score", "message", "duration_s"} <= set(
+        report["questions"][0]["tests"][0]
+    )
+
+
+def test_a_classic_solved_file_gets_full_marks(cli):
+    result = cli("--student-dir", os.path.join(FIXTURES, "classic_solution"), "--json", "-")
+    assert result.returncode == 0, result.stderr
+    assert report_of(result)["score"] == 6
+
+
+def test_an_agent_wrong_at_one_state_is_told_where(cli):
+    result = cli("--student-dir", os.path.join(FIXTURES, "vi_wrong_one_state"), "--json", "-")
+    assert result.returncode == 1
+    tests = report_of(result)["questions"][0]["tests"]
+    first = tests[0]  # the column 10 / _ / S / _ / -10: (0, 0) is the -10 exit
+    assert not first["passed"]
+    assert first["message"].startswith("after 1 iterations: V((0, 0)): expected -10, got 0")
+    # Every grid but the vertical bridge (whose (0, 0) is a wall) catches it.
+    assert [t["id"] for t in tests if t["passed"]] == ["03-vertical-bridge.json"]
+
+
+def test_in_place_updates_are_caught(cli):
+    result = cli("--student-dir", os.path.join(FIXTURES, "vi_in_place"), "--json", "-")
+    assert result.returncode == 1
+    report = report_of(result)
+    assert report["score"] < report["max_score"]
+    messages = [t["message"] for t in report["questions"][0]["tests"] if not t["passed"]]
+    assert any("after 2 iterations" in m or "after 1 iterations" in m for m in messages)
+
+
+def test_text_report_shows_pass_fail_and_total(cli):
+    result = cli("--student-dir", os.path.join(ROOT, "reference"), "-q", "q1")
+    assert result.returncode == 0
+    assert "Question q1: Value iteration" in result.stdout
+    assert result.stdout.count("PASS") == 6
+    assert "total" in result.stdout and "6/6" in result.stdout
+    assert "\033[" not in result.stdout  # no colour when not on a terminal
+
+
+def student_folder(tmp_path, source: str | None):
+    folder = tmp_path / "submission"
+    folder.mkdir()
+    if source is not None:
+        (folder / "valueIterationAgents.py").write_text(source)
+    return folder
+
+
+def test_a_syntax_error_fails_the_question_with_file_and_line(cli, tmp_path):
+    folder = student_folder(tmp_path, "import util\n\nclass ValueIterationAgent(:\n    pass\n")
+    result = cli("--student-dir", folder, "--json", "-")
+    assert result.returncode == 1
+    for test in report_of(result)["questions"][0]["tests"]:
+        assert "valueIterationAgents.py, line 3: SyntaxError" in test["message"]
+
+
+def test_a_missing_class_is_named(cli, tmp_path):
+    folder = student_folder(tmp_path, "import util\n\nclass SomethingElse:\n    pass\n")
+    result = cli("--student-dir", folder, "--json", "-")
+    assert result.returncode == 1
+    message = report_of(result)["questions"][0]["tests"][0]["message"]
+    assert "defines no class ValueIterationAgent" in message
+
+
+def test_a_missing_file_says_file_not_found(cli, tmp_path):
+    folder = student_folder(tmp_path, None)
+    result = cli("--student-dir", folder, "--json", "-")
+    assert result.returncode == 1
+    message = report_of(result)["questions"][0]["tests"][0]["message"]
+    assert "file not found" in message and "valueIterationAgents.py" in message
+
+
+def test_an_exception_in_student_code_shows_the_student_frames(cli, tmp_path):
+    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = source.replace("        total = 0\n", "        total = 0\n        1 / 0\n")
+    folder = student_folder(tmp_path, source)
+    result = cli("--student-dir", folder, "--json", "-")
+    message = report_of(result)["questions"][0]["tests"][0]["message"]
+    assert message.startswith("ZeroDivisionError: division by zero")
+    assert "valueIterationAgents.py, line" in message and "in computeQValueFromValues" in message
+    assert "autograder" not in message  # the framework's own frames are trimmed
+
+
+def test_a_missing_student_folder_is_an_error(cli, tmp_path):
+    result = cli("--student-dir", tmp_path / "nowhere")
+    assert result.returncode == 2
+    assert "the student folder does not exist" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_an_unknown_flag_prints_usage_and_questions(cli):
+    result = cli("--frobnicate")
+    assert result.returncode == 2
+    assert "usage:" in result.stderr and "questions: q1" in result.stderr
+
+
+def test_an_unknown_question_lists_the_questions(cli):
+    result = cli("-q", "q99")
+    assert result.returncode == 2
+    assert "unknown question q99" in result.stderr and "q1" in result.stderr
+
+
+def test_list(cli):
+    result = cli("--list")
+    assert result.returncode == 0
+    assert "q1" in result.stdout and "Value iteration" in result.stdout
+
+
+def test_one_test_file_from_anywhere(cli, tmp_path):
+    copy = tmp_path / "mine.json"
+    shutil.copy(os.path.join(Q1, "05-book-grid.json"), copy)
+    result = cli("-t", copy, "--student-dir", os.path.join(ROOT, "reference"), "--json", "-",
+                 cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    report = report_of(result)
+    assert report["score"] == report["max_score"] == 1
+
+
+def write_question(folder, tests: dict):
+    q = folder / "qa"
+    q.mkdir(parents=True)
+    (q / "question.json").write_text(
+        json.dumps({"schema": "rlgrade.question/1", "title": "A", "points": 1})
+    )
+    for name, text in tests.items():
+        (q / name).write_text(text if isinstance(text, str) else json.dumps(text))
+    return folder
+
+
+def book_test():
+    with open(os.path.join(Q1, "05-book-grid.json")) as handle:
+        return json.load(handle)
+
+
+def mutated(change):
+    data = book_test()
+    change(data)
+    return data
+
+
+@pytest.mark.parametrize(
+    "content, fragments",
+    [
+        ('{"schema": "rlgrade.test/1",\n "kind": }', ["t.json", "not valid JSON", "line 2"]),
+        (mutated(lambda d: d.pop("agent")), ["t.json", "field agent", "required"]),
+        (mutated(lambda d: d["agent"].update(discount="high")),
+         ["field agent.discount", "expected number"]),
+        (mutated(lambda d: d.update(kind="telepathy")), ["field kind", "telepathy"]),
+        (mutated(lambda d: d["environment"].update(grid=["S _", "_"])),
+         ["field environment.grid", "ragged rows"]),
+        (mutated(lambda d: d["checkpoints"][3]["values"][0].update(state=[9, 9])),
+         ["field checkpoints[3].values[0].state", "not a state"]),
+        (mutated(lambda d: d["checkpoints"][0].update(iterations=-1)),
+         ["field checkpoints[0].iterations", "minimum"]),
+    ],
+)
+def test_a_malformed_test_file_names_the_file_and_the_field(cli, tmp_path, content, fragments):
+    test_dir = write_question(tmp_path / "cases", {"t.json": content})
+    result = cli("--test-dir", test_dir, "--student-dir", os.path.join(ROOT, "reference"))
+    assert result.returncode == 2
+    for fragment in fragments:
+        assert fragment in result.stderr
+    assert "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def test_a_malformed_question_file_is_named(cli, tmp_path):
+    folder = tmp_path / "cases" / "qb"
+    folder.mkdir(parents=True)
+    (folder / "question.json").write_text('{"schema": "rlgrade.question/1", "title": "B"}')
+    result = cli("--test-dir", tmp_path / "cases")
+    assert result.returncode == 2
+    assert "question.json: field points: is required but missing" in result.stderr
+
+
+def test_an_endless_loop_times_out_and_grading_goes_on(cli, tmp_path):
+    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = source.replace(
+        "    def runValueIteration(self):\n",
+        "    def runValueIteration(self):\n        while self.iterations == 3:\n            pass\n",
+    )
+    folder = student_folder(tmp_path, source)
+    test_dir = write_question(tmp_path / "cases", {"a.json": book_test(), "b.json": book_test()})
+    result = cli("--test-dir", test_dir, "--student-dir", folder, "--timeout", "1", "--json", "-")
+    assert result.returncode == 1
+    tests = report_of(result)["questions"][0]["tests"]
+    assert [t["passed"] for t in tests] == [False, False]
+    assert "time limit of 1 s" in tests[0]["message"]
+    assert tests[0]["duration_s"] < 5
+
+
+def test_a_worker_that_exits_fails_the_test_and_grading_goes_on(cli, tmp_path):
+    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = source.replace(
+        "    def runValueIteration(self):\n",
+        "    def runValueIteration(self):\n        import os\n"
+        "        if self.iterations == 5:\n            os._exit(3)\n",
+    )
+    folder = student_folder(tmp_path, source)
+    test_dir = write_question(tmp_path / "cases", {"a.json": book_test()})
+    (test_dir / "qa" / "b.json").write_text(
+        json.dumps(mutated(lambda d: d.update(checkpoints=d["checkpoints"][:2])))
+    )
+    result = cli("--test-dir", test_dir, "--student-dir", folder, "--json", "-")
+    tests = report_of(result)["questions"][0]["tests"]
+    assert not tests[0]["passed"] and "exit code 3" in tests[0]["message"]
+    assert tests[1]["passed"]
+
+
+def test_sys_exit_in_agent_code_is_reported(cli, tmp_path):
+    source = "import sys\nsys.exit(0)\n"
+    folder = student_folder(tmp_path, source)
+    result = cli("--student-dir", folder, "--json", "-")
+    assert result.returncode == 1
+    assert "sys.exit(0)" in report_of(result)["questions"][0]["tests"][0]["message"]
+
+
+def test_help_does_not_import_heavy_modules():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, runpy; sys.argv = ['autograder.py', '--help']\n"
+        "try:\n    runpy.run_path('autograder.py', run_name='__main__')\n"
+        "except SystemExit:\n    pass\n"
+        "heavy = [m for m in ('numpy', 'matplotlib', 'pymunk') if m in sys.modules]\n"
+        "print('HEAVY', heavy)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                            text=True, check=True)
+    assert "HEAVY []" in result.stdout
