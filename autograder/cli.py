@@ -44,23 +44,45 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
         epilog="Exit codes: 0 every test passed, 1 some test failed, 2 the grader could not run.",
     )
     parser.add_argument(
-        "-q", "--question", action="append", metavar="QUESTION",
+        "-q",
+        "--question",
+        action="append",
+        metavar="QUESTION",
         help="grade only this question (repeatable, or comma-separated: -q q1,q2)",
     )
-    parser.add_argument("-t", "--test", metavar="TEST_FILE",
-                        help="run one test file, from anywhere (one point by default)")
-    parser.add_argument("--student-dir", default=None, metavar="DIR",
-                        help="the folder of agent files to grade (default: student/)")
-    parser.add_argument("--test-dir", default=None, metavar="DIR",
-                        help="the folder of questions (default: test_cases/)")
+    parser.add_argument(
+        "-t",
+        "--test",
+        metavar="TEST_FILE",
+        help="run one test file, from anywhere (one point by default)",
+    )
+    parser.add_argument(
+        "--student-dir",
+        default=None,
+        metavar="DIR",
+        help="the folder of agent files to grade (default: student/)",
+    )
+    parser.add_argument(
+        "--test-dir",
+        default=None,
+        metavar="DIR",
+        help="the folder of questions (default: test_cases/)",
+    )
     parser.add_argument("--json", metavar="PATH", help="also write a JSON report ('-': stdout)")
     parser.add_argument("--no-color", action="store_true", help="no colour in the report")
     parser.add_argument("--list", action="store_true", help="list the questions and exit")
-    parser.add_argument("--timeout", type=float, metavar="SECONDS",
-                        help="time limit per test, instead of each test's own")
-    parser.add_argument("--self-test", action="store_true",
-                        help="set up with the dev extra and run the framework's own tests "
-                        "(arguments after it go to pytest)")
+    parser.add_argument(
+        "--timeout",
+        type=float,
+        metavar="SECONDS",
+        help="time limit per test, instead of each test's own",
+    )
+    parser.add_argument(
+        "--self-test",
+        action="store_true",
+        help="set up with the dev extra and run the framework's own tests "
+        "(arguments after it go to pytest)",
+    )
     return parser
 
 

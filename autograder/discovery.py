@@ -16,7 +16,6 @@ from autograder import kinds, schema
 from autograder.errors import GraderError
 from autograder.paths import shown
 
-
 # Folders of a test folder that hold the published schemas and the generator's specs.
 NOT_QUESTIONS = ("schema", "specs")
 

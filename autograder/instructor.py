@@ -88,9 +88,7 @@ def build_test(spec: dict, runner: ReferenceRunner, where: str) -> dict:
 def _with_checkpoints(data: dict) -> dict:
     # A spec may list checkpoints as plain iteration counts: [0, 1, 2, 100].
     checkpoints = data.get("checkpoints", [])
-    data["checkpoints"] = [
-        {"iterations": cp} if isinstance(cp, int) else cp for cp in checkpoints
-    ]
+    data["checkpoints"] = [{"iterations": cp} if isinstance(cp, int) else cp for cp in checkpoints]
     return data
 
 
@@ -127,8 +125,7 @@ def generate_command(args) -> int:
             folder = os.path.join(args.test_dir, name)
             os.makedirs(folder, exist_ok=True)
             for file_name, content in files.items():
-                status = _write(os.path.join(folder, file_name), jsonfmt.dumps(content),
-                                args.force)
+                status = _write(os.path.join(folder, file_name), jsonfmt.dumps(content), args.force)
                 if status == "kept":
                     changed_without_force.append(os.path.join(folder, file_name))
                 print(f"{status:>9}  {shown(os.path.join(folder, file_name))}")
@@ -182,9 +179,7 @@ def verify_test(test, runner: ReferenceRunner) -> None:
     runner.where = where
     derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
     tolerance = compare.tolerance_of(test.data)
-    for index, (stored, fresh) in enumerate(
-        zip(test.data["checkpoints"], derived["checkpoints"])
-    ):
+    for index, (stored, fresh) in enumerate(zip(test.data["checkpoints"], derived["checkpoints"])):
         for name in ("values", "qvalues", "policy"):
             table = {_entry_key(e): e for e in fresh.get(name, [])}
             for position, entry in enumerate(stored.get(name, [])):

@@ -26,7 +26,11 @@ _TYPES = {
     "object": lambda v: isinstance(v, dict),
     "array": lambda v: isinstance(v, list),
     "string": lambda v: isinstance(v, str),
-    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    # As in JSON Schema, 2.0 is an integer.
+    "integer": lambda v: (
+        (isinstance(v, int) and not isinstance(v, bool))
+        or (isinstance(v, float) and v.is_integer())
+    ),
     "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
     "boolean": lambda v: isinstance(v, bool),
     "null": lambda v: v is None,
@@ -98,11 +102,11 @@ def _check(value, schema: dict, root: dict, field: str) -> None:
     if expected is not None:
         names = expected if isinstance(expected, list) else [expected]
         if not any(_TYPES[name](value) for name in names):
-            raise SchemaViolation(
-                field, f"expected {' or '.join(names)}, found {_describe(value)}"
-            )
+            raise SchemaViolation(field, f"expected {' or '.join(names)}, found {_describe(value)}")
     if "const" in schema and value != schema["const"]:
-        raise SchemaViolation(field, f"must be {_describe(schema['const'])}, not {_describe(value)}")
+        raise SchemaViolation(
+            field, f"must be {_describe(schema['const'])}, not {_describe(value)}"
+        )
     if "enum" in schema and value not in schema["enum"]:
         choices = ", ".join(_describe(choice) for choice in schema["enum"])
         raise SchemaViolation(field, f"{_describe(value)} is not one of {choices}")

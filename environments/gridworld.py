@@ -130,8 +130,9 @@ def _parse_cell(token, source, line, column):
             column,
         ) from None
     if not math.isfinite(value):
-        raise GridError(source, f"an exit reward must be a finite number, not {token}", line,
-                        column)
+        raise GridError(
+            source, f"an exit reward must be a finite number, not {token}", line, column
+        )
     return value
 
 
@@ -183,6 +184,9 @@ class Gridworld(_mdp.MarkovDecisionProcess):
                     self._start = (x, y)
         self._states = [TERMINAL_STATE] + cells
         self._open = frozenset(cells)
+        self._exits = {c: self.cell(*c) for c in cells if isinstance(self.cell(*c), float)}
+        self._actions = {c: (EXIT,) if c in self._exits else MOVES for c in cells}
+        self._actions[TERMINAL_STATE] = ()
         self._transitions = {}
 
     # -- the grid ------------------------------------------------------------------
@@ -191,7 +195,7 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         return self.rows[self.height - 1 - y][x]
 
     def is_exit(self, state) -> bool:
-        return state in self._open and isinstance(self.cell(*state), float)
+        return state in self._exits
 
     def grid_text(self) -> list[str]:
         """The grid in the text notation, rows top to bottom."""
@@ -213,13 +217,10 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         return self._start
 
     def getPossibleActions(self, state):
-        if state == TERMINAL_STATE:
-            return ()
-        if self.is_exit(state):
-            return (EXIT,)
-        if state in self._open:
-            return MOVES
-        raise ValueError(f"{state!r} is not a state of this gridworld")
+        try:
+            return self._actions[state]
+        except (KeyError, TypeError):
+            raise ValueError(f"{state!r} is not a state of this gridworld") from None
 
     def getTransitionStatesAndProbs(self, state, action):
         key = (state, action)
@@ -252,11 +253,10 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         return target if target in self._open else state
 
     def getReward(self, state, action, nextState):
-        if state == TERMINAL_STATE:
-            return 0.0
-        if self.is_exit(state):
-            return self.cell(*state)
-        return self.livingReward
+        reward = self._exits.get(state)
+        if reward is not None:
+            return reward
+        return 0.0 if state == TERMINAL_STATE else self.livingReward
 
     def isTerminal(self, state):
         return state == TERMINAL_STATE

@@ -28,28 +28,43 @@ def build_parser():
         description="Run an agent on a gridworld, headless: text in the terminal, "
         "optionally a PNG and a JSON file.",
     )
-    parser.add_argument("-a", "--agent", default="random",
-                        choices=["random", "q", *VALUE_AGENTS],
-                        help="the agent (default: random)")
-    parser.add_argument("-i", "--iterations", type=int, default=10,
-                        help="value iteration rounds (default 10)")
-    parser.add_argument("-k", "--episodes", type=int, default=1,
-                        help="episodes to run (default 1)")
-    parser.add_argument("-g", "--grid", default="BookGrid",
-                        help="a layout (" + ", ".join(gw.LAYOUTS) + ") or a grid file")
+    parser.add_argument(
+        "-a",
+        "--agent",
+        default="random",
+        choices=["random", "q", *VALUE_AGENTS],
+        help="the agent (default: random)",
+    )
+    parser.add_argument(
+        "-i", "--iterations", type=int, default=10, help="value iteration rounds (default 10)"
+    )
+    parser.add_argument("-k", "--episodes", type=int, default=1, help="episodes to run (default 1)")
+    parser.add_argument(
+        "-g",
+        "--grid",
+        default="BookGrid",
+        help="a layout (" + ", ".join(gw.LAYOUTS) + ") or a grid file",
+    )
     parser.add_argument("-d", "--discount", type=float, default=0.9)
     parser.add_argument("-n", "--noise", type=float, default=0.2)
-    parser.add_argument("-r", "--livingReward", "--living-reward", dest="living_reward",
-                        type=float, default=0.0)
-    parser.add_argument("-e", "--epsilon", type=float, default=0.3,
-                        help="exploration rate of the Q-learning agent")
-    parser.add_argument("-l", "--learningRate", "--learning-rate", dest="learning_rate",
-                        type=float, default=0.5)
+    parser.add_argument(
+        "-r", "--livingReward", "--living-reward", dest="living_reward", type=float, default=0.0
+    )
+    parser.add_argument(
+        "-e", "--epsilon", type=float, default=0.3, help="exploration rate of the Q-learning agent"
+    )
+    parser.add_argument(
+        "-l", "--learningRate", "--learning-rate", dest="learning_rate", type=float, default=0.5
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="no step-by-step output")
-    parser.add_argument("-t", "--text", action="store_true",
-                        help="text display (always on: there is no window)")
-    parser.add_argument("--agent-dir", default="student",
-                        help="folder of the agent files: student (default), reference, or a path")
+    parser.add_argument(
+        "-t", "--text", action="store_true", help="text display (always on: there is no window)"
+    )
+    parser.add_argument(
+        "--agent-dir",
+        default="student",
+        help="folder of the agent files: student (default), reference, or a path",
+    )
     parser.add_argument("--seed", type=int, default=None, help="seed for the episodes")
     parser.add_argument("--json", metavar="PATH", help="write values, Q-values and policy")
     parser.add_argument("--save", metavar="PNG", help="draw values, policy and Q-values")
@@ -175,8 +190,7 @@ def _run(args, mdp, environment, rng) -> int:
     has_values = hasattr(agent, "getValue")
     if has_values and args.agent != "q":
         values, qvalues, policy = collect(agent, mdp)
-        print(text.values_grid(mdp, values, policy,
-                               f"Values after {args.iterations} iterations"))
+        print(text.values_grid(mdp, values, policy, f"Values after {args.iterations} iterations"))
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
     returns = []
     for number in range(1, args.episodes + 1):

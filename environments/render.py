@@ -36,8 +36,9 @@ def _text_color(rgba) -> str:
     return "black" if 0.299 * red + 0.587 * green + 0.114 * blue > 0.5 else "white"
 
 
-def draw_gridworld(gridworld, values=None, qvalues=None, policy=None, title="", path=None,
-                   marked=()):
+def draw_gridworld(
+    gridworld, values=None, qvalues=None, policy=None, title="", path=None, marked=()
+):
     """Values with policy arrows (left) and Q-values as the four triangles of each cell
     (right). ``values``: {state: v}; ``qvalues``: {(state, action): q}; ``policy``:
     {state: action}; ``marked``: cells to outline (for instance those that differ).
@@ -110,17 +111,32 @@ def _draw_values(axes, gridworld, values, policy, cmap, norm):
                 axes.add_patch(
                     Rectangle((x + 0.08, y + 0.08), 0.84, 0.84, fill=False, edgecolor=ink, lw=1)
                 )
-            axes.text(x + 0.5, y + 0.5, label, ha="center", va="center", fontsize=font,
-                      color=ink)
+            axes.text(x + 0.5, y + 0.5, label, ha="center", va="center", fontsize=font, color=ink)
             if kind == "S":
-                axes.text(x + 0.08, y + 0.9, "S", ha="left", va="top", fontsize=font - 1,
-                          color=ink, weight="bold")
+                axes.text(
+                    x + 0.08,
+                    y + 0.9,
+                    "S",
+                    ha="left",
+                    va="top",
+                    fontsize=font - 1,
+                    color=ink,
+                    weight="bold",
+                )
             action = policy.get((x, y))
             if action in ARROWS:
                 dx, dy = ARROWS[action]
                 axes.add_patch(
-                    FancyArrow(x + 0.5 + dx * 0.22, y + 0.5 + dy * 0.22, dx * 0.18, dy * 0.18,
-                               width=0.03, head_width=0.12, head_length=0.08, color=ink)
+                    FancyArrow(
+                        x + 0.5 + dx * 0.22,
+                        y + 0.5 + dy * 0.22,
+                        dx * 0.18,
+                        dy * 0.18,
+                        width=0.03,
+                        head_width=0.12,
+                        head_length=0.08,
+                        color=ink,
+                    )
                 )
 
 
@@ -140,8 +156,14 @@ def _draw_qvalues(axes, gridworld, qvalues, cmap, norm):
                 color = cmap(norm(q)) if isinstance(q, (int, float)) else (1, 1, 1, 1)
                 axes.add_patch(Rectangle((x, y), 1, 1, facecolor=color, edgecolor="white"))
                 label = f"{q:.2f}" if isinstance(q, (int, float)) else "?"
-                axes.text(*centre, f"exit\n{label}", ha="center", va="center", fontsize=font,
-                          color=_text_color(color))
+                axes.text(
+                    *centre,
+                    f"exit\n{label}",
+                    ha="center",
+                    va="center",
+                    fontsize=font,
+                    color=_text_color(color),
+                )
                 continue
             corners = {
                 "north": [(x, y + 1), (x + 1, y + 1)],
@@ -152,12 +174,20 @@ def _draw_qvalues(axes, gridworld, qvalues, cmap, norm):
             for action, (a, b) in corners.items():
                 q = qvalues.get(((x, y), action))
                 color = cmap(norm(q)) if isinstance(q, (int, float)) else (1, 1, 1, 1)
-                axes.add_patch(Polygon([a, b, centre], closed=True, facecolor=color,
-                                       edgecolor="white", lw=0.8))
+                axes.add_patch(
+                    Polygon([a, b, centre], closed=True, facecolor=color, edgecolor="white", lw=0.8)
+                )
                 dx, dy = ARROWS[action]
                 label = f"{q:.2f}" if isinstance(q, (int, float)) else "?"
-                axes.text(x + 0.5 + dx * 0.3, y + 0.5 + dy * 0.32, label, ha="center",
-                          va="center", fontsize=font, color=_text_color(color))
+                axes.text(
+                    x + 0.5 + dx * 0.3,
+                    y + 0.5 + dy * 0.32,
+                    label,
+                    ha="center",
+                    va="center",
+                    fontsize=font,
+                    color=_text_color(color),
+                )
 
 
 def _outline(axes, state):
@@ -165,5 +195,14 @@ def _outline(axes, state):
 
     if isinstance(state, tuple):
         x, y = state
-        axes.add_patch(Rectangle((x + 0.03, y + 0.03), 0.94, 0.94, fill=False,
-                                 edgecolor="black", lw=2.5, linestyle="--"))
+        axes.add_patch(
+            Rectangle(
+                (x + 0.03, y + 0.03),
+                0.94,
+                0.94,
+                fill=False,
+                edgecolor="black",
+                lw=2.5,
+                linestyle="--",
+            )
+        )

@@ -1,6 +1,6 @@
 # valueIterationAgents.py -- reference solution (instructor-only; not in the handout)
-import mdp, util
-
+import mdp
+import util
 from learningAgents import ValueEstimationAgent
 
 

@@ -3,8 +3,8 @@
 # Value iteration for a known MDP. You write the three methods marked "YOUR CODE".
 # Grade your work with:   python autograder.py -q q1
 # Watch it run with:      python -m environments.gridworld -a value -i 100 -k 10
-import mdp, util
-
+import mdp
+import util
 from learningAgents import ValueEstimationAgent
 
 

@@ -49,4 +49,6 @@ def reference_vi():
     """The reference ValueIterationAgent class, loaded the way agent code is loaded."""
     from environments.loading import load_agent_module
 
-    return load_agent_module(os.path.join(ROOT, "reference"), "valueIterationAgents").ValueIterationAgent
+    return load_agent_module(
+        os.path.join(ROOT, "reference"), "valueIterationAgents"
+    ).ValueIterationAgent

@@ -11,8 +11,12 @@ import numpy as np
 
 TERMINAL = "TERMINAL_STATE"
 MOVES = {"north": (0, 1), "west": (-1, 0), "south": (0, -1), "east": (1, 0)}
-SIDES = {"north": ("west", "east"), "south": ("west", "east"),
-         "east": ("north", "south"), "west": ("north", "south")}
+SIDES = {
+    "north": ("west", "east"),
+    "south": ("west", "east"),
+    "east": ("north", "south"),
+    "west": ("north", "south"),
+}
 
 
 def parse(rows):

@@ -10,7 +10,9 @@ def grids(draw, max_side=4):
     width = draw(st.integers(1, max_side))
     height = draw(st.integers(1, max_side))
     cell = st.one_of(
-        st.just("_"), st.just("_"), st.just("#"),
+        st.just("_"),
+        st.just("_"),
+        st.just("#"),
         st.integers(-10, 10).map(str),
     )
     cells = [[draw(cell) for _ in range(width)] for _ in range(height)]

@@ -149,8 +149,9 @@ def test_list(cli):
 def test_one_test_file_from_anywhere(cli, tmp_path):
     copy = tmp_path / "mine.json"
     shutil.copy(os.path.join(Q1, "05-book-grid.json"), copy)
-    result = cli("-t", copy, "--student-dir", os.path.join(ROOT, "reference"), "--json", "-",
-                 cwd=tmp_path)
+    result = cli(
+        "-t", copy, "--student-dir", os.path.join(ROOT, "reference"), "--json", "-", cwd=tmp_path
+    )
     assert result.returncode == 0, result.stderr
     report = report_of(result)
     assert report["score"] == report["max_score"] == 1
@@ -183,15 +184,23 @@ def mutated(change):
     [
         ('{"schema": "rlgrade.test/1",\n "kind": }', ["t.json", "not valid JSON", "line 2"]),
         (mutated(lambda d: d.pop("agent")), ["t.json", "field agent", "required"]),
-        (mutated(lambda d: d["agent"].update(discount="high")),
-         ["field agent.discount", "expected number"]),
+        (
+            mutated(lambda d: d["agent"].update(discount="high")),
+            ["field agent.discount", "expected number"],
+        ),
         (mutated(lambda d: d.update(kind="telepathy")), ["field kind", "telepathy"]),
-        (mutated(lambda d: d["environment"].update(grid=["S _", "_"])),
-         ["field environment.grid", "ragged rows"]),
-        (mutated(lambda d: d["checkpoints"][3]["values"][0].update(state=[9, 9])),
-         ["field checkpoints[3].values[0].state", "not a state"]),
-        (mutated(lambda d: d["checkpoints"][0].update(iterations=-1)),
-         ["field checkpoints[0].iterations", "minimum"]),
+        (
+            mutated(lambda d: d["environment"].update(grid=["S _", "_"])),
+            ["field environment.grid", "ragged rows"],
+        ),
+        (
+            mutated(lambda d: d["checkpoints"][3]["values"][0].update(state=[9, 9])),
+            ["field checkpoints[3].values[0].state", "not a state"],
+        ),
+        (
+            mutated(lambda d: d["checkpoints"][0].update(iterations=-1)),
+            ["field checkpoints[0].iterations", "minimum"],
+        ),
     ],
 )
 def test_a_malformed_test_file_names_the_file_and_the_field(cli, tmp_path, content, fragments):
@@ -266,6 +275,7 @@ def test_help_does_not_import_heavy_modules():
         "heavy = [m for m in ('numpy', 'matplotlib', 'pymunk') if m in sys.modules]\n"
         "print('HEAVY', heavy)\n"
     )
-    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
-                            text=True, check=True)
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
     assert "HEAVY []" in result.stdout

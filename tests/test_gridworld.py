@@ -77,8 +77,18 @@ def test_exits_lead_to_the_terminal_state_with_the_cell_reward():
 def test_order_of_states():
     mdp = Gridworld("BookGrid")
     assert mdp.getStates() == [
-        TERMINAL_STATE, (0, 0), (0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1), (2, 2),
-        (3, 0), (3, 1), (3, 2),
+        TERMINAL_STATE,
+        (0, 0),
+        (0, 1),
+        (0, 2),
+        (1, 0),
+        (1, 2),
+        (2, 0),
+        (2, 1),
+        (2, 2),
+        (3, 0),
+        (3, 1),
+        (3, 2),
     ]
     assert mdp.getStartState() == (0, 0)
 

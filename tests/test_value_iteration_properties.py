@@ -104,8 +104,13 @@ def test_values_grow_monotonically_with_non_negative_rewards(reference_vi, mdp, 
         previous = current
 
 
-@given(grids(), st.floats(0, 0.5), st.integers(-2, 2).map(lambda r: r / 10), discounts,
-       st.integers(0, 12))
+@given(
+    grids(),
+    st.floats(0, 0.5),
+    st.integers(-2, 2).map(lambda r: r / 10),
+    discounts,
+    st.integers(0, 12),
+)
 def test_reference_agrees_with_the_independent_implementation(
     reference_vi, rows, noise, living, discount, k
 ):

@@ -55,8 +55,9 @@ def read_agent(agent, ctx, states, actions_of, with_values=True, with_policy=Tru
             value = ctx.call(f"calling getValue({state!r})", agent.getValue, state)
             values.append([shown, encode_number(value)])
         for action in actions_of(state):
-            q = ctx.call(f"calling getQValue({state!r}, {action!r})", agent.getQValue, state,
-                         action)
+            q = ctx.call(
+                f"calling getQValue({state!r}, {action!r})", agent.getQValue, state, action
+            )
             qvalues.append([shown, action, encode_number(q)])
         if with_policy:
             best = ctx.call(f"calling getPolicy({state!r})", agent.getPolicy, state)
@@ -103,8 +104,7 @@ def expectations(output: dict, tolerance, values=True, qvalues=True, policy=True
     if values:
         result["values"] = [{"state": s, "value": v} for s, v in output["values"]]
     if qvalues:
-        result["qvalues"] = [{"state": s, "action": a, "value": q} for s, a, q in
-                             output["qvalues"]]
+        result["qvalues"] = [{"state": s, "action": a, "value": q} for s, a, q in output["qvalues"]]
     if policy:
         entries = []
         for state, _ in output["policy"]:
