@@ -62,25 +62,32 @@ def index_outputs(outputs: dict) -> dict:
     }
 
 
-def compare_checkpoint(expected: dict, actual: dict, tolerance) -> list[Mismatch]:
-    """Every difference between a checkpoint's expectations and indexed outputs."""
-    mismatches = []
+ORDER = ("values", "qvalues", "policy")
+
+
+def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> list[Mismatch]:
+    """Every difference between a checkpoint's expectations and indexed outputs, the
+    lists compared in ``order`` (the first difference is the one a report shows)."""
+    found = {name: [] for name in ORDER}
+    mismatches = found["values"]
     for entry in expected.get("values", []):
         key = state_key(entry["state"])
         got = actual["values"].get(key, {"__type__": "nothing", "repr": "no value"})
         if not close(got, entry["value"], tolerance):
             mismatches.append(Mismatch("value", key, None, entry["value"], got))
+    mismatches = found["qvalues"]
     for entry in expected.get("qvalues", []):
         key = (state_key(entry["state"]), entry["action"])
         got = actual["qvalues"].get(key, {"__type__": "nothing", "repr": "no value"})
         if not close(got, entry["value"], tolerance):
             mismatches.append(Mismatch("qvalue", key[0], key[1], entry["value"], got))
+    mismatches = found["policy"]
     for entry in expected.get("policy", []):
         key = state_key(entry["state"])
         got = actual["policy"].get(key, {"__type__": "nothing", "repr": "no action"})
         if isinstance(got, dict) or got not in entry["actions"]:
             mismatches.append(Mismatch("policy", key, None, entry["actions"], got))
-    return mismatches
+    return [mismatch for name in order for mismatch in found[name]]
 
 
 def summarize(mismatches: list[Mismatch], label: str, hide_expected=False) -> str:

@@ -76,8 +76,11 @@ def build_test(spec: dict, runner: ReferenceRunner, where: str) -> dict:
     """A complete test file from one test spec (its inputs)."""
     data = {"schema": "rlgrade.test/1"}
     data.update({key: value for key, value in spec.items() if key != "file"})
-    kind = kinds.get(data.get("kind"))
-    data = kind.skeleton(_with_checkpoints(data))
+    try:
+        kind = kinds.get(data.get("kind"))
+    except KeyError:
+        raise GraderError(f"unknown kind {data.get('kind')!r}", where, "kind") from None
+    data = kind.skeleton(kind.from_spec(data))
     runner.where = where
     data = kind.generate(data, runner(data["kind"]))
     schema.validate(data, "test", where)
@@ -173,34 +176,64 @@ def verify_command(args) -> int:
 
 
 def verify_test(test, runner: ReferenceRunner) -> None:
-    """Raise GraderError when the reference disagrees with what the file expects."""
+    """Raise GraderError when the reference disagrees with what the file expects.
+
+    The file's inputs are given to the kind's generator again; every stored field must
+    match the fresh one (numbers within the test's tolerance). Lists of entries keyed by
+    a state (and action) are matched by key, so a file may list only some of them.
+    """
     kind = kinds.get(test.kind)
     where = shown(test.path)
     runner.where = where
     derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
-    tolerance = compare.tolerance_of(test.data)
-    for index, (stored, fresh) in enumerate(zip(test.data["checkpoints"], derived["checkpoints"])):
-        for name in ("values", "qvalues", "policy"):
-            table = {_entry_key(e): e for e in fresh.get(name, [])}
-            for position, entry in enumerate(stored.get(name, [])):
-                field = f"checkpoints[{index}].{name}[{position}]"
+    difference = _difference(test.data, derived, compare.tolerance_of(test.data), "")
+    if difference:
+        field, message = difference
+        raise GraderError(message, where, field or "(top level)")
+
+
+def _difference(stored, fresh, tolerance, field):
+    """The first ``(field, message)`` where ``stored`` and ``fresh`` disagree, or None."""
+    if isinstance(stored, dict) and isinstance(fresh, dict):
+        for key, value in stored.items():
+            inner = f"{field}.{key}" if field else key
+            if key not in fresh:
+                return inner, "the reference's generator does not produce this field"
+            found = _difference(value, fresh[key], tolerance, inner)
+            if found:
+                return found
+        return None
+    if isinstance(stored, list) and isinstance(fresh, list):
+        if stored and all(isinstance(e, dict) and "state" in e for e in stored + fresh):
+            table = {_entry_key(e): e for e in fresh}
+            for position, entry in enumerate(stored):
+                inner = f"{field}[{position}]"
                 other = table.get(_entry_key(entry))
                 if other is None:
-                    raise GraderError("the reference has no such entry", where, field)
-                if name == "policy":
-                    if sorted(map(str, entry["actions"])) != sorted(map(str, other["actions"])):
-                        raise GraderError(
-                            f"acceptable actions at {show_state(entry['state'])} are "
-                            f"{entry['actions']}, the reference's are {other['actions']}",
-                            where,
-                            field,
-                        )
-                elif not compare.close(float(other["value"]), entry["value"], tolerance):
-                    raise GraderError(
-                        f"expects {entry['value']!r}, the reference computes {other['value']!r}",
-                        where,
-                        field,
-                    )
+                    return inner, f"the reference has no entry for {show_state(entry['state'])}"
+                found = _difference(entry, other, tolerance, inner)
+                if found:
+                    return found
+            return None
+        if len(stored) != len(fresh):
+            return field, f"has {len(stored)} items, the reference's has {len(fresh)}"
+        if field.endswith("actions") and sorted(map(str, stored)) == sorted(map(str, fresh)):
+            return None
+        for position, (a, b) in enumerate(zip(stored, fresh)):
+            found = _difference(a, b, tolerance, f"{field}[{position}]")
+            if found:
+                return found
+        return None
+    numbers = (int, float)
+    if isinstance(stored, numbers) and isinstance(fresh, numbers) and not isinstance(
+        stored, bool
+    ):
+        if compare.close(float(fresh), float(stored), tolerance):
+            return None
+        return field, f"expects {stored!r}, the reference computes {fresh!r}"
+    if stored != fresh:
+        return field, f"is {stored!r}, the reference gives {fresh!r}"
+    return None
 
 
 def _entry_key(entry: dict):

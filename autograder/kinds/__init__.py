@@ -11,7 +11,7 @@
 
 import importlib
 
-KINDS = ("value_iteration",)
+KINDS = ("value_iteration", "q_learning_replay", "epsilon_greedy")
 
 
 def get(kind: str):

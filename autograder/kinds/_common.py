@@ -65,19 +65,23 @@ def read_agent(agent, ctx, states, actions_of, with_values=True, with_policy=Tru
     return {"values": values, "qvalues": qvalues, "policy": policy}
 
 
-def error_message(error: dict) -> str:
+def error_message(error: dict, hint: str = "") -> str:
+    """The worker's error in a paragraph: the message, a hint, the student's frames."""
     message = error.get("message", "the agent failed")
+    if hint:
+        message += f"\nhint: {hint}"
     trace = error.get("traceback")
     if trace:
         message += "\n" + trace
     return message
 
 
-def first_failing(checkpoints, outputs, tolerance, label_of, hide_expected=False):
+def first_failing(checkpoints, outputs, tolerance, label_of, hide_expected=False,
+                  order=compare.ORDER):
     """The summary of the first checkpoint that differs, or None when all agree."""
     for position, (checkpoint, output) in enumerate(zip(checkpoints, outputs)):
         mismatches = compare.compare_checkpoint(
-            checkpoint, compare.index_outputs(output), tolerance
+            checkpoint, compare.index_outputs(output), tolerance, order
         )
         if mismatches:
             label = label_of(position, checkpoint)

@@ -85,3 +85,12 @@ def generate(data: dict, run) -> dict:
     for checkpoint, output in zip(data["checkpoints"], outputs):
         checkpoint.update(_common.expectations(output, tolerance))
     return data
+
+
+def from_spec(spec: dict) -> dict:
+    """A test's inputs from a generator spec: checkpoints may be plain iteration counts."""
+    data = dict(spec)
+    data["checkpoints"] = [
+        cp if isinstance(cp, dict) else {"iterations": cp} for cp in data["checkpoints"]
+    ]
+    return data

@@ -1,0 +1,241 @@
+"""Q-learning graded by replaying recorded transitions (``QLearningAgent``).
+
+One agent is fed the stored ``(state, action, nextState, reward)`` sequence in order
+through ``update``; at each checkpoint (after that many updates) the grader reads every
+Q-value of every state with legal actions, every value and the greedy actions. The
+agent's ``random`` module is seeded (``seed``, 0 by default) so that ties are broken the
+same way on every run.
+"""
+
+from __future__ import annotations
+
+import random
+
+from autograder import compare
+from autograder.errors import GraderError
+from autograder.kinds import _common
+from autograder.protocol import decode_state
+from autograder.results import Outcome
+
+MODULE = "qlearningAgents"
+
+
+def check(data: dict, where: str) -> None:
+    gridworld = _common.check_gridworld(data["environment"], where)
+    _common.check_states(data, set(gridworld.getStates()), where)
+    check_transitions(data["transitions"], gridworld, where)
+    count = len(data["transitions"])
+    for index, checkpoint in enumerate(data["checkpoints"]):
+        if checkpoint["after"] > count:
+            raise GraderError(
+                f"{checkpoint['after']} updates asked for, but there are only {count} "
+                "transitions",
+                where,
+                f"checkpoints[{index}].after",
+            )
+
+
+def check_transitions(transitions, mdp, where: str) -> None:
+    states = set(mdp.getStates())
+    for index, (state, action, next_state, _reward) in enumerate(transitions):
+        field = f"transitions[{index}]"
+        state, next_state = decode_state(state), decode_state(next_state)
+        if state not in states or next_state not in states:
+            bad = state if state not in states else next_state
+            raise GraderError(f"{bad!r} is not a state of this environment", where, field)
+        if action not in mdp.getPossibleActions(state):
+            raise GraderError(f"{action!r} is not a legal action in {state!r}", where, field)
+
+
+def make_agent(ctx, cls, agent_spec: dict, action_fn):
+    arguments = {
+        "actionFn": action_fn,
+        "alpha": agent_spec["alpha"],
+        "epsilon": agent_spec.get("epsilon", 0.0),
+        "gamma": agent_spec["discount"],
+    }
+    shown = ", ".join(f"{k}={v}" for k, v in arguments.items() if k != "actionFn")
+    return ctx.call(f"constructing {cls.__name__}({shown})", lambda: cls(**arguments))
+
+
+def replay(ctx, agent, transitions, start: int, stop: int) -> None:
+    for index in range(start, stop):
+        state, action, next_state, reward = transitions[index]
+        state, next_state = decode_state(state), decode_state(next_state)
+        ctx.call(
+            f"calling update({state!r}, {action!r}, {next_state!r}, {reward!r}) "
+            f"(update {index + 1})",
+            agent.update,
+            state,
+            action,
+            next_state,
+            reward,
+        )
+
+
+def payload(data: dict) -> dict:
+    return {
+        "environment": data["environment"],
+        "agent": data["agent"],
+        "transitions": data["transitions"],
+        "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
+        "seed": data.get("seed", 0),
+    }
+
+
+def work(payload: dict, ctx) -> dict:
+    random.seed(payload["seed"])
+    cls = ctx.load_class(MODULE, payload["agent"]["class"])
+    mdp = _common.build_gridworld(payload["environment"])
+    agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
+    outputs, done = [], 0
+    for after in payload["after"]:
+        if after < done:  # checkpoints out of order: start a fresh agent
+            agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
+            done = 0
+        replay(ctx, agent, payload["transitions"], done, after)
+        done = after
+        outputs.append(_common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions))
+    return {"checkpoints": outputs}
+
+
+def label(position: int, checkpoint: dict) -> str:
+    after = checkpoint["after"]
+    return f"after {after} update{'s' if after != 1 else ''}"
+
+
+def grade(test, session) -> Outcome:
+    data = test.data
+    response = session.run(test, payload(data))
+    output = response.get("output", "")
+    if not response["ok"]:
+        error = response["error"]
+        return Outcome(False, _common.error_message(error, exception_hint(error)), output)
+    outputs = response["result"]["checkpoints"]
+    failing = _common.first_failing(
+        data["checkpoints"], outputs, compare.tolerance_of(data), label, session.hide_expected,
+        order=("qvalues", "values", "policy"),
+    )
+    if failing is None:
+        return Outcome(True, "", output)
+    message, position, mismatches = failing
+    hint = mistake_hint(data, position, outputs[position], mismatches)
+    if hint:
+        message += f"\nhint: {hint}"
+    return Outcome(False, message, output, {"checkpoint": position, "actual": outputs[position]})
+
+
+# -- generation ----------------------------------------------------------------------
+def skeleton(data: dict) -> dict:
+    copy = {key: value for key, value in data.items() if key != "checkpoints"}
+    copy["checkpoints"] = [{"after": cp["after"]} for cp in data["checkpoints"]]
+    return copy
+
+
+def generate(data: dict, run) -> dict:
+    outputs = run(payload(data))["checkpoints"]
+    tolerance = compare.tolerance_of(data)
+    for checkpoint, output in zip(data["checkpoints"], outputs):
+        checkpoint.update(_common.expectations(output, tolerance))
+    return data
+
+
+# -- hints for common mistakes ---------------------------------------------------------
+def exception_hint(error: dict) -> str:
+    message = error.get("message", "")
+    if message.startswith("KeyError"):
+        return (
+            "a plain dict raises KeyError for a (state, action) pair it has never seen; "
+            "util.Counter() gives 0 instead"
+        )
+    if message.startswith("TypeError") and "NoneType" in message:
+        return "some method returns None where a number is due: is a return missing?"
+    return ""
+
+
+MISTAKES = {
+    "taken": "your Q-values match an update that uses Q(nextState, action), the Q-value of "
+    "the action just taken, instead of the best Q-value over nextState's legal actions",
+    "current": "your Q-values match an update that uses the value of the current state "
+    "instead of the next state's",
+    "no_discount": "your Q-values match an update that leaves out the discount",
+    "swapped": "your Q-values match an update with alpha and (1 - alpha) swapped",
+}
+
+
+def simulate(data: dict, after: int, variant: str) -> dict:
+    """Q-values after ``after`` updates of a Q-learner with a known mistake (or none)."""
+    mdp = _common.check_gridworld(data["environment"], "")
+    alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
+    q: dict = {}
+
+    def value(state):
+        actions = mdp.getPossibleActions(state)
+        return max((q.get((state, a), 0.0) for a in actions), default=0.0)
+
+    transitions = [
+        (decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]
+    ]
+    for index in range(after):
+        state, action, next_state, reward = transitions[index]
+        future = value(next_state)
+        if variant == "taken":
+            future = q.get((next_state, action), 0.0)
+        elif variant == "current":
+            future = value(state)
+        if variant == "no_discount":
+            sample = reward + future
+        else:
+            sample = reward + gamma * future
+        old = q.get((state, action), 0.0)
+        if variant == "swapped":
+            q[(state, action)] = alpha * old + (1 - alpha) * sample
+        else:
+            q[(state, action)] = (1 - alpha) * old + alpha * sample
+    return q
+
+
+def mistake_hint(data: dict, position: int, output: dict, mismatches) -> str:
+    if any(m.what == "value" for m in mismatches) and not any(
+        m.what == "qvalue" for m in mismatches
+    ):
+        return "the Q-values are right but the values are not: check computeValueFromQValues"
+    if mismatches and all(m.what == "policy" for m in mismatches):
+        return "the Q-values are right but the greedy action is not: check computeActionFromQValues"
+    after = data["checkpoints"][position]["after"]
+    actual = compare.index_outputs(output)["qvalues"]
+    if not actual or not all(isinstance(v, float) for v in actual.values()):
+        return ""
+    tolerance = compare.tolerance_of(data)
+    matches = [
+        hint
+        for variant, hint in MISTAKES.items()
+        if all(
+            compare.close(actual[key], simulate(data, after, variant).get(key, 0.0), tolerance)
+            for key in actual
+        )
+    ]
+    if len(matches) > 1:
+        return "your Q-values match more than one known mistake: " + "; or ".join(
+            m.removeprefix("your Q-values match ") for m in matches
+        )
+    return matches[0] if matches else ""
+
+
+def from_spec(spec: dict) -> dict:
+    """A test's inputs from a generator spec: ``record`` explores the gridworld
+    (``{"seed": S, "steps": N}``) unless ``transitions`` are given; checkpoints may be
+    update counts or ``"end"``."""
+    from autograder.recording import record_gridworld
+
+    data = dict(spec)
+    record = data.pop("record", None)
+    if record is not None:
+        mdp = _common.check_gridworld(data["environment"], "spec")
+        data["transitions"] = record_gridworld(mdp, record["seed"], record["steps"])
+    count = len(data["transitions"])
+    data["checkpoints"] = [
+        {"after": count if cp == "end" else cp} if not isinstance(cp, dict) else cp
+        for cp in data["checkpoints"]
+    ]
+    return data

@@ -1,0 +1,36 @@
+"""Recording experience for replay tests (at generation time only, never when grading).
+
+The recorded ``(state, action, nextState, reward)`` sequences are stored in the test
+files, so grading never depends on a random number generator, a Python version or a
+platform. Recording uses its own ``random.Random(seed)``: the same spec records the same
+sequence everywhere.
+"""
+
+from __future__ import annotations
+
+import random
+
+from autograder.protocol import encode_state
+
+
+def record_gridworld(mdp, seed: int, steps: int) -> list:
+    """Explore ``mdp`` with uniformly random legal actions for ``steps`` transitions.
+
+    An episode that reaches the terminal state starts again from the start state. The
+    outcome of each action follows the MDP's noise.
+    """
+    from environments.gridworld import GridworldEnvironment
+
+    rng = random.Random(seed)
+    environment = GridworldEnvironment(mdp, rng=rng)
+    transitions = []
+    while len(transitions) < steps:
+        state = environment.getCurrentState()
+        actions = environment.getPossibleActions(state)
+        if not actions:
+            environment.reset()
+            continue
+        action = rng.choice(list(actions))
+        next_state, reward = environment.doAction(action)
+        transitions.append([encode_state(state), action, encode_state(next_state), reward])
+    return transitions

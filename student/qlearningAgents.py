@@ -1,0 +1,82 @@
+# qlearningAgents.py
+# ------------------
+# Q-learning: an agent that learns Q-values from experience, without a model.
+# You write the methods marked "YOUR CODE".
+# Grade your work with:   python autograder.py -q q6   (and -q q7 for exploration)
+# Watch it learn with:    python -m environments.gridworld -a q -k 50 -q
+import random, util, math
+
+from game import *
+from learningAgents import ReinforcementAgent
+from featureExtractors import *
+
+
+class QLearningAgent(ReinforcementAgent):
+    """A Q-learning agent.
+
+    It never sees the MDP: it only learns from transitions ``(state, action, nextState,
+    reward)`` passed to ``update``. Useful attributes and methods it inherits:
+
+        self.epsilon                 the exploration rate
+        self.alpha                   the learning rate
+        self.discount                the discount (gamma)
+        self.getLegalActions(state)  the actions available in ``state`` (none at the end)
+
+    Keep your Q-values in a ``util.Counter`` (or anything that gives 0 for a pair never
+    seen): a plain dict raises KeyError at the first unseen ``(state, action)``.
+    """
+
+    def __init__(self, **args):
+        ReinforcementAgent.__init__(self, **args)
+        "*** YOUR CODE HERE (create the table of Q-values) ***"
+
+    def getQValue(self, state, action):
+        """Q(state, action): 0.0 for a pair the agent has never updated."""
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def computeValueFromQValues(self, state):
+        """V(state) = the largest Q(state, a) over the legal actions a.
+
+        Return 0.0 when ``state`` has no legal actions (the terminal state).
+        """
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def computeActionFromQValues(self, state):
+        """The legal action with the largest Q-value; None when there is no legal action.
+
+        When several actions share the largest Q-value, choose among them at random
+        (``random.choice``), so that ties do not always favour the same action.
+        """
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def getAction(self, state):
+        """The action to take in ``state``, exploring epsilon-greedily.
+
+        With probability ``self.epsilon`` (``util.flipCoin(self.epsilon)``) take a random
+        legal action (``random.choice`` over all of them, the best one included);
+        otherwise take the best action, ``computeActionFromQValues``. Return None when
+        there is no legal action.
+        """
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def update(self, state, action, nextState, reward):
+        """Learn from one transition: move Q(state, action) towards the sample.
+
+            sample = reward + discount * V(nextState)      (V from the Q-values)
+            Q(state, action) <- (1 - alpha) * Q(state, action) + alpha * sample
+
+        V(nextState) is the value of the best action in nextState, whatever action the
+        agent takes next; at the terminal state it is 0.
+        """
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def getPolicy(self, state):
+        return self.computeActionFromQValues(state)
+
+    def getValue(self, state):
+        return self.computeValueFromQValues(state)
