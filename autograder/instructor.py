@@ -225,9 +225,7 @@ def _difference(stored, fresh, tolerance, field):
                 return found
         return None
     numbers = (int, float)
-    if isinstance(stored, numbers) and isinstance(fresh, numbers) and not isinstance(
-        stored, bool
-    ):
+    if isinstance(stored, numbers) and isinstance(fresh, numbers) and not isinstance(stored, bool):
         if compare.close(float(fresh), float(stored), tolerance):
             return None
         return field, f"expects {stored!r}, the reference computes {fresh!r}"

@@ -17,8 +17,11 @@ def _log_pmf(n: int, p: float, k: int) -> float:
     if p >= 1.0:
         return 0.0 if k == n else -math.inf
     return (
-        math.lgamma(n + 1) - math.lgamma(k + 1) - math.lgamma(n - k + 1)
-        + k * math.log(p) + (n - k) * math.log1p(-p)
+        math.lgamma(n + 1)
+        - math.lgamma(k + 1)
+        - math.lgamma(n - k + 1)
+        + k * math.log(p)
+        + (n - k) * math.log1p(-p)
     )
 
 
@@ -38,6 +41,4 @@ def binomial_bounds(n: int, p: float, alpha: float) -> tuple[int, int]:
 
 def tail_probability(n: int, p: float, low: int, high: int) -> float:
     """P(X < low) + P(X > high) for X ~ B(n, p): the false-failure probability."""
-    return sum(
-        math.exp(_log_pmf(n, p, k)) for k in range(n + 1) if k < low or k > high
-    )
+    return sum(math.exp(_log_pmf(n, p, k)) for k in range(n + 1) if k < low or k > high)

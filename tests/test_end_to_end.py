@@ -24,18 +24,27 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     report = report_of(result)
     assert report["schema"] == "rlgrade.report/1"
     assert report["score"] == 0 and report["max_score"] > 0
+    files = {
+        "q1": "valueIterationAgents.py",
+        "q6": "qlearningAgents.py",
+        "q7": "qlearningAgents.py",
+    }
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
-            assert "not implemented: ValueIterationAgent.runValueIteration" in test["message"]
-            assert "valueIterationAgents.py, line" in test["message"]
+            assert test["message"].startswith("not implemented: ")
+            assert "still calls util.raiseNotDefined()" in test["message"]
+            assert f"{files[question['id']]}, line" in test["message"]
+    q1 = report["questions"][0]["tests"][0]["message"]
+    assert "ValueIterationAgent.runValueIteration" in q1
 
 
 def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 6
+    assert report["score"] == report["max_score"] == 16
+    assert [q["id"] for q in report["questions"]] == ["q1", "q6", "q7"]
     assert all(t["passed"] and t["score"] == 1 for q in report["questions"] for t in q["tests"])
     assert {"id", "title", "score", "max_score", "tests"} <= set(report["questions"][0])
     assert {"id", "passed", "score", "max_score", "message", "duration_s"} <= set(
@@ -43,14 +52,16 @@ def test_reference_gets_full_marks(cli):
     )
 
 
-def test_a_classic_solved_file_gets_full_marks(cli):
+def test_classic_solved_files_get_full_marks(cli):
     result = cli("--student-dir", os.path.join(FIXTURES, "classic_solution"), "--json", "-")
     assert result.returncode == 0, result.stderr
-    assert report_of(result)["score"] == 6
+    assert report_of(result)["score"] == 16
 
 
 def test_an_agent_wrong_at_one_state_is_told_where(cli):
-    result = cli("--student-dir", os.path.join(FIXTURES, "vi_wrong_one_state"), "--json", "-")
+    result = cli(
+        "--student-dir", os.path.join(FIXTURES, "vi_wrong_one_state"), "-q", "q1", "--json", "-"
+    )
     assert result.returncode == 1
     tests = report_of(result)["questions"][0]["tests"]
     first = tests[0]  # the column 10 / _ / S / _ / -10: (0, 0) is the -10 exit
@@ -61,7 +72,7 @@ def test_an_agent_wrong_at_one_state_is_told_where(cli):
 
 
 def test_in_place_updates_are_caught(cli):
-    result = cli("--student-dir", os.path.join(FIXTURES, "vi_in_place"), "--json", "-")
+    result = cli("--student-dir", os.path.join(FIXTURES, "vi_in_place"), "-q", "q1", "--json", "-")
     assert result.returncode == 1
     report = report_of(result)
     assert report["score"] < report["max_score"]
@@ -88,7 +99,7 @@ def student_folder(tmp_path, source: str | None):
 
 def test_a_syntax_error_fails_the_question_with_file_and_line(cli, tmp_path):
     folder = student_folder(tmp_path, "import util\n\nclass ValueIterationAgent(:\n    pass\n")
-    result = cli("--student-dir", folder, "--json", "-")
+    result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     for test in report_of(result)["questions"][0]["tests"]:
         assert "valueIterationAgents.py, line 3: SyntaxError" in test["message"]
@@ -96,7 +107,7 @@ def test_a_syntax_error_fails_the_question_with_file_and_line(cli, tmp_path):
 
 def test_a_missing_class_is_named(cli, tmp_path):
     folder = student_folder(tmp_path, "import util\n\nclass SomethingElse:\n    pass\n")
-    result = cli("--student-dir", folder, "--json", "-")
+    result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     message = report_of(result)["questions"][0]["tests"][0]["message"]
     assert "defines no class ValueIterationAgent" in message
@@ -104,17 +115,30 @@ def test_a_missing_class_is_named(cli, tmp_path):
 
 def test_a_missing_file_says_file_not_found(cli, tmp_path):
     folder = student_folder(tmp_path, None)
-    result = cli("--student-dir", folder, "--json", "-")
+    result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     message = report_of(result)["questions"][0]["tests"][0]["message"]
     assert "file not found" in message and "valueIterationAgents.py" in message
+
+
+def test_questions_whose_file_is_missing_fail_and_the_others_are_graded(cli, tmp_path):
+    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    folder = student_folder(tmp_path, source)  # no qlearningAgents.py
+    result = cli("--student-dir", folder, "--json", "-")
+    assert result.returncode == 1
+    by_id = {q["id"]: q for q in report_of(result)["questions"]}
+    assert by_id["q1"]["score"] == by_id["q1"]["max_score"]
+    for qid in ("q6", "q7"):
+        assert by_id[qid]["score"] == 0
+        for test in by_id[qid]["tests"]:
+            assert test["message"] == "file not found: submission/qlearningAgents.py"
 
 
 def test_an_exception_in_student_code_shows_the_student_frames(cli, tmp_path):
     source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
     source = source.replace("        total = 0\n", "        total = 0\n        1 / 0\n")
     folder = student_folder(tmp_path, source)
-    result = cli("--student-dir", folder, "--json", "-")
+    result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
     message = report_of(result)["questions"][0]["tests"][0]["message"]
     assert message.startswith("ZeroDivisionError: division by zero")
     assert "valueIterationAgents.py, line" in message and "in computeQValueFromValues" in message
@@ -131,7 +155,7 @@ def test_a_missing_student_folder_is_an_error(cli, tmp_path):
 def test_an_unknown_flag_prints_usage_and_questions(cli):
     result = cli("--frobnicate")
     assert result.returncode == 2
-    assert "usage:" in result.stderr and "questions: q1" in result.stderr
+    assert "usage:" in result.stderr and "questions: q1 q6 q7" in result.stderr
 
 
 def test_an_unknown_question_lists_the_questions(cli):
@@ -259,7 +283,7 @@ def test_a_worker_that_exits_fails_the_test_and_grading_goes_on(cli, tmp_path):
 def test_sys_exit_in_agent_code_is_reported(cli, tmp_path):
     source = "import sys\nsys.exit(0)\n"
     folder = student_folder(tmp_path, source)
-    result = cli("--student-dir", folder, "--json", "-")
+    result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     assert "sys.exit(0)" in report_of(result)["questions"][0]["tests"][0]["message"]
 

@@ -11,7 +11,7 @@
 
 import importlib
 
-KINDS = ("value_iteration", "q_learning_replay", "epsilon_greedy")
+KINDS = ("value_iteration", "q_learning_replay", "epsilon_greedy", "q_learning_live")
 
 
 def get(kind: str):

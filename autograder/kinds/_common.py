@@ -76,8 +76,9 @@ def error_message(error: dict, hint: str = "") -> str:
     return message
 
 
-def first_failing(checkpoints, outputs, tolerance, label_of, hide_expected=False,
-                  order=compare.ORDER):
+def first_failing(
+    checkpoints, outputs, tolerance, label_of, hide_expected=False, order=compare.ORDER
+):
     """The summary of the first checkpoint that differs, or None when all agree."""
     for position, (checkpoint, output) in enumerate(zip(checkpoints, outputs)):
         mismatches = compare.compare_checkpoint(

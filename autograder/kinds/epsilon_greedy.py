@@ -38,8 +38,7 @@ def check(data: dict, where: str) -> None:
         if decode_state(entry["state"]) not in known:
             from autograder.errors import GraderError
 
-            raise GraderError("not a state of this environment", where,
-                              f"states[{index}].state")
+            raise GraderError("not a state of this environment", where, f"states[{index}].state")
 
 
 def payload(data: dict, with_counts: bool = True) -> dict:
@@ -63,8 +62,16 @@ def work(payload: dict, ctx) -> dict:
     if payload["states"] is None:  # generation: the Q-values, to choose the states
         return _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
     greedy = [
-        [shown, encode_action(ctx.call(f"calling getPolicy({decode_state(shown)!r})",
-                                       agent.getPolicy, decode_state(shown)))]
+        [
+            shown,
+            encode_action(
+                ctx.call(
+                    f"calling getPolicy({decode_state(shown)!r})",
+                    agent.getPolicy,
+                    decode_state(shown),
+                )
+            ),
+        ]
         for shown in payload["states"]
     ]
     random.seed(payload["seed"])

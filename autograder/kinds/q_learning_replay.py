@@ -28,8 +28,7 @@ def check(data: dict, where: str) -> None:
     for index, checkpoint in enumerate(data["checkpoints"]):
         if checkpoint["after"] > count:
             raise GraderError(
-                f"{checkpoint['after']} updates asked for, but there are only {count} "
-                "transitions",
+                f"{checkpoint['after']} updates asked for, but there are only {count} transitions",
                 where,
                 f"checkpoints[{index}].after",
             )
@@ -54,6 +53,8 @@ def make_agent(ctx, cls, agent_spec: dict, action_fn):
         "epsilon": agent_spec.get("epsilon", 0.0),
         "gamma": agent_spec["discount"],
     }
+    if "numTraining" in agent_spec:
+        arguments["numTraining"] = agent_spec["numTraining"]
     shown = ", ".join(f"{k}={v}" for k, v in arguments.items() if k != "actionFn")
     return ctx.call(f"constructing {cls.__name__}({shown})", lambda: cls(**arguments))
 
@@ -113,7 +114,11 @@ def grade(test, session) -> Outcome:
         return Outcome(False, _common.error_message(error, exception_hint(error)), output)
     outputs = response["result"]["checkpoints"]
     failing = _common.first_failing(
-        data["checkpoints"], outputs, compare.tolerance_of(data), label, session.hide_expected,
+        data["checkpoints"],
+        outputs,
+        compare.tolerance_of(data),
+        label,
+        session.hide_expected,
         order=("qvalues", "values", "policy"),
     )
     if failing is None:
@@ -173,9 +178,7 @@ def simulate(data: dict, after: int, variant: str) -> dict:
         actions = mdp.getPossibleActions(state)
         return max((q.get((state, a), 0.0) for a in actions), default=0.0)
 
-    transitions = [
-        (decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]
-    ]
+    transitions = [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]]
     for index in range(after):
         state, action, next_state, reward = transitions[index]
         future = value(next_state)

@@ -1,0 +1,184 @@
+"""Live Q-learning on a gridworld: the agent acts, explores and learns on its own.
+
+The agent is trained for ``episodes`` episodes with epsilon-greedy ``getAction`` on the
+noisy gridworld (each episode capped at ``max_steps`` steps), its ``random`` module
+seeded with ``seed`` and the environment drawing from its own ``random.Random(seed + 1)``.
+Then its greedy policy (``getPolicy``) is followed from the start ``rollouts`` times on
+the same grid without noise; the test passes when every rollout ends at the ``goal``
+exit. The episode count was chosen by ``bench/live_calibration.py`` so that correct
+agents pass for every seed tried, with a wide margin.
+"""
+
+from __future__ import annotations
+
+import random
+
+from autograder.errors import GraderError
+from autograder.kinds import _common, q_learning_replay
+from autograder.protocol import (
+    decode_state,
+    describe_output,
+    encode_action,
+    encode_state,
+    show_state,
+)
+from autograder.results import Outcome
+
+MODULE = "qlearningAgents"
+
+
+def check(data: dict, where: str) -> None:
+    gridworld = _common.check_gridworld(data["environment"], where)
+    goal = decode_state(data["goal"])
+    if not gridworld.is_exit(goal):
+        raise GraderError(f"{goal!r} is not an exit of this grid", where, "goal")
+
+
+def payload(data: dict) -> dict:
+    keys = ("environment", "agent", "episodes", "max_steps", "seed", "rollouts")
+    return {key: data[key] for key in keys if key in data}
+
+
+def greedy_path(agent, ctx, mdp, start, limit):
+    """The states the greedy policy visits from ``start`` on ``mdp`` (noise-free)."""
+    path = [start]
+    state = start
+    for _ in range(limit):
+        action = ctx.call(f"calling getPolicy({state!r})", agent.getPolicy, state)
+        if action not in mdp.getPossibleActions(state):
+            return path, encode_action(action)
+        (state, _), *_ = mdp.getTransitionStatesAndProbs(state, action)
+        if mdp.isTerminal(state):
+            return path, None
+        path.append(state)
+    return path, None
+
+
+def train(agent, ctx, environment, episodes, max_steps, after_episode=None):
+    for episode in range(episodes):
+        ctx.call("calling startEpisode()", agent.startEpisode)
+        environment.reset()
+        for _ in range(max_steps):
+            state = environment.getCurrentState()
+            if not environment.getPossibleActions(state):
+                break
+            action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)
+            if action not in environment.getPossibleActions(state):
+                raise _common_error(
+                    f"getAction({state!r}) returned {describe_output(encode_action(action))}, "
+                    "which is not a legal action there"
+                )
+            next_state, reward = environment.doAction(action)
+            ctx.call(
+                f"calling observeTransition({state!r}, {action!r}, {next_state!r}, {reward!r})",
+                agent.observeTransition,
+                state,
+                action,
+                next_state,
+                reward,
+            )
+        ctx.call("calling stopEpisode()", agent.stopEpisode)
+        if after_episode is not None:
+            after_episode(episode + 1)
+
+
+def _common_error(message):
+    from autograder.worker import StudentError
+
+    return StudentError("wrong_action", message)
+
+
+def run_live(cls, payload: dict, ctx, after_episode=None):
+    """Train and roll out; ``after_episode(n, rollouts)`` is for calibration only."""
+    from environments.gridworld import GridworldEnvironment
+
+    random.seed(payload["seed"])
+    mdp = _common.build_gridworld(payload["environment"])
+    plain = _common.build_gridworld({**payload["environment"], "noise": 0.0})
+    environment = GridworldEnvironment(mdp, rng=random.Random(payload["seed"] + 1))
+    spec = dict(payload["agent"])
+    spec.setdefault("numTraining", payload["episodes"])
+    agent = q_learning_replay.make_agent(ctx, cls, spec, environment.getPossibleActions)
+    limit = 2 * len(mdp.getStates())
+
+    def rollouts():
+        return [
+            greedy_path(agent, ctx, plain, mdp.getStartState(), limit)
+            for _ in range(payload.get("rollouts", 5))
+        ]
+
+    hook = None
+    if after_episode is not None:
+
+        def hook(n):
+            after_episode(n, rollouts())
+
+    train(agent, ctx, environment, payload["episodes"], payload.get("max_steps", 200), hook)
+    return rollouts()
+
+
+def work(payload: dict, ctx) -> dict:
+    cls = ctx.load_class(MODULE, payload["agent"]["class"])
+    paths = run_live(cls, payload, ctx)
+    return {"rollouts": [[[encode_state(s) for s in path], bad] for path, bad in paths]}
+
+
+def describe_exit(mdp, state) -> str:
+    reward = mdp.cell(*state)
+    shown = f"{reward:+g}"
+    return f"the {shown} exit at {show_state(state)}"
+
+
+def reached(path, mdp):
+    last = path[-1]
+    return last if mdp.is_exit(last) else None
+
+
+def grade(test, session) -> Outcome:
+    data = test.data
+    response = session.run(test, payload(data))
+    output = response.get("output", "")
+    if not response["ok"]:
+        return Outcome(False, _common.error_message(response["error"]), output)
+    mdp = _common.check_gridworld(data["environment"], "")
+    goal = decode_state(data["goal"])
+    start = show_state(mdp.getStartState())
+    for shown_path, bad in response["result"]["rollouts"]:
+        path = [decode_state(s) for s in shown_path]
+        end = reached(path, mdp)
+        if end == goal and bad is None:
+            continue
+        trail = " -> ".join(show_state(s) for s in path[:12])
+        if len(path) > 12:
+            trail += " -> ..."
+        prefix = f"after {data['episodes']} episodes of learning, the greedy policy from {start}"
+        if bad is not None:
+            what = f"chooses {describe_output(bad)}, not a legal action, at {show_state(path[-1])}"
+        elif end is None:
+            what = "never reaches an exit (it walks in circles)"
+        else:
+            what = f"goes to {describe_exit(mdp, end)}"
+        told = "" if session.hide_expected else f" instead of {describe_exit(mdp, goal)}"
+        return Outcome(False, f"{prefix} {what}{told}; its path: {trail}", output)
+    return Outcome(True, "", output)
+
+
+# -- generation ----------------------------------------------------------------------
+def from_spec(spec: dict) -> dict:
+    return dict(spec)
+
+
+def skeleton(data: dict) -> dict:
+    return dict(data)
+
+
+def generate(data: dict, run) -> dict:
+    """Check that the reference passes; the expectation (goal) is part of the spec."""
+    result = run(payload(data))
+    mdp = _common.check_gridworld(data["environment"], "")
+    goal = decode_state(data["goal"])
+    for shown_path, bad in result["rollouts"]:
+        path = [decode_state(s) for s in shown_path]
+        if bad is not None or reached(path, mdp) != goal:
+            raise ValueError("the reference does not reach the goal: choose more episodes")
+    return data
