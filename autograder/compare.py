@@ -38,6 +38,8 @@ class Mismatch:
         state = show_state(self.state)
         if self.what == "value":
             subject = f"V({state})"
+        elif self.what == "weight":
+            subject = f"the weight of feature {state}"
         elif self.what == "qvalue":
             subject = f"Q({state}, {self.action!r})"
         else:
@@ -59,10 +61,11 @@ def index_outputs(outputs: dict) -> dict:
         "values": {state_key(s): v for s, v in outputs.get("values", [])},
         "qvalues": {(state_key(s), a): q for s, a, q in outputs.get("qvalues", [])},
         "policy": {state_key(s): a for s, a in outputs.get("policy", [])},
+        "weights": {state_key(f): w for f, w in outputs.get("weights", [])},
     }
 
 
-ORDER = ("values", "qvalues", "policy")
+ORDER = ("values", "qvalues", "policy", "weights")
 
 
 def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> list[Mismatch]:
@@ -87,6 +90,12 @@ def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> 
         got = actual["policy"].get(key, {"__type__": "nothing", "repr": "no action"})
         if isinstance(got, dict) or got not in entry["actions"]:
             mismatches.append(Mismatch("policy", key, None, entry["actions"], got))
+    mismatches = found["weights"]
+    for entry in expected.get("weights", []):
+        key = state_key(entry["feature"])
+        got = actual["weights"].get(key, 0.0)  # a feature never updated has weight 0
+        if not close(got, entry["value"], tolerance):
+            mismatches.append(Mismatch("weight", key, None, entry["value"], got))
     return [mismatch for name in order for mismatch in found[name]]
 
 

@@ -240,6 +240,20 @@ class Context:
         self.doing = None
 
     def load_class(self, module_name: str, class_name: str):
+        cls = self.load_attribute(module_name, class_name)
+        if not isinstance(cls, type):
+            shown = os.path.join(os.path.basename(self.agent_dir), f"{module_name}.py")
+            raise StudentError("missing_class", f"{shown} defines no class {class_name}")
+        return cls
+
+    def load_function(self, module_name: str, name: str):
+        function = self.load_attribute(module_name, name)
+        if not callable(function):
+            shown = os.path.join(os.path.basename(self.agent_dir), f"{module_name}.py")
+            raise StudentError("missing_function", f"{shown} defines no function {name}()")
+        return function
+
+    def load_attribute(self, module_name: str, name: str):
         from environments import loading
 
         shown = os.path.join(os.path.basename(self.agent_dir), f"{module_name}.py")
@@ -254,11 +268,8 @@ class Context:
             raise StudentError(
                 "syntax_error", f"{shown}{line}: {type(error).__name__}: {error.msg}{text}"
             ) from None
-        cls = getattr(module, class_name, None)
-        if not isinstance(cls, type):
-            raise StudentError("missing_class", f"{shown} defines no class {class_name}")
         self.doing = None
-        return cls
+        return getattr(module, name, None)
 
     def call(self, doing: str, function, *args):
         self.doing = doing

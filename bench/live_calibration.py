@@ -25,6 +25,7 @@ from environments.loading import load_agent_module
 IMPLEMENTATIONS = {
     "reference": os.path.join(ROOT, "reference"),
     "classic_solution": os.path.join(ROOT, "tests", "fixtures", "classic_solution"),
+    "second_solution": os.path.join(ROOT, "tests", "fixtures", "second_solution"),
 }
 
 

@@ -47,3 +47,45 @@ class QLearningAgent(ReinforcementAgent):
 
     def getValue(self, state):
         return self.computeValueFromQValues(state)
+
+
+class PacmanQAgent(QLearningAgent):
+    """QLearningAgent with defaults for the Pac-Man game (kept for classic files)."""
+
+    def __init__(self, epsilon=0.05, gamma=0.8, alpha=0.2, numTraining=0, **args):
+        args["epsilon"] = epsilon
+        args["gamma"] = gamma
+        args["alpha"] = alpha
+        args["numTraining"] = numTraining
+        self.index = 0
+        QLearningAgent.__init__(self, **args)
+
+    def getAction(self, state):
+        action = QLearningAgent.getAction(self, state)
+        self.doAction(state, action)
+        return action
+
+
+class ApproximateQAgent(PacmanQAgent):
+    """Approximate Q-learning: Q(s, a) = w . f(s, a), one weight per feature."""
+
+    def __init__(self, extractor="IdentityExtractor", **args):
+        self.featExtractor = util.lookup(extractor, globals())()
+        PacmanQAgent.__init__(self, **args)
+        self.weights = util.Counter()
+
+    def getWeights(self):
+        return self.weights
+
+    def getQValue(self, state, action):
+        return self.weights * self.featExtractor.getFeatures(state, action)
+
+    def update(self, state, action, nextState, reward):
+        features = self.featExtractor.getFeatures(state, action)
+        target = reward + self.discount * self.computeValueFromQValues(nextState)
+        difference = target - self.getQValue(state, action)
+        for feature, value in features.items():
+            self.weights[feature] += self.alpha * difference * value
+
+    def final(self, state):
+        PacmanQAgent.final(self, state)

@@ -51,3 +51,60 @@ class ValueIterationAgent(ValueEstimationAgent):
 
     def getQValue(self, state, action):
         return self.computeQValueFromValues(state, action)
+
+
+class AsynchronousValueIterationAgent(ValueIterationAgent):
+    """Cyclic value iteration: one state per iteration, in getStates() order."""
+
+    def __init__(self, mdp, discount=0.9, iterations=1000):
+        ValueIterationAgent.__init__(self, mdp, discount, iterations)
+
+    def runValueIteration(self):
+        states = self.mdp.getStates()
+        if not states:
+            return
+        for iteration in range(self.iterations):
+            state = states[iteration % len(states)]
+            if self.mdp.isTerminal(state):
+                continue
+            actions = self.mdp.getPossibleActions(state)
+            if actions:
+                self.values[state] = max(self.computeQValueFromValues(state, a) for a in actions)
+
+
+class PrioritizedSweepingValueIterationAgent(AsynchronousValueIterationAgent):
+    """Prioritized sweeping: update first the states whose Bellman error is largest."""
+
+    def __init__(self, mdp, discount=0.9, iterations=100, theta=1e-5):
+        self.theta = theta
+        ValueIterationAgent.__init__(self, mdp, discount, iterations)
+
+    def _best_q(self, state):
+        return max(
+            self.computeQValueFromValues(state, a) for a in self.mdp.getPossibleActions(state)
+        )
+
+    def runValueIteration(self):
+        states = self.mdp.getStates()
+        predecessors = {state: [] for state in states}
+        for state in states:
+            for action in self.mdp.getPossibleActions(state):
+                for nextState, prob in self.mdp.getTransitionStatesAndProbs(state, action):
+                    if prob > 0 and state not in predecessors[nextState]:
+                        predecessors[nextState].append(state)
+        queue = util.PriorityQueue()
+        for state in states:
+            if not self.mdp.isTerminal(state) and self.mdp.getPossibleActions(state):
+                queue.update(state, -abs(self.values[state] - self._best_q(state)))
+        for _ in range(self.iterations):
+            if queue.isEmpty():
+                return
+            state = queue.pop()
+            if not self.mdp.isTerminal(state):
+                self.values[state] = self._best_q(state)
+            for predecessor in predecessors[state]:
+                if self.mdp.isTerminal(predecessor):
+                    continue
+                error = abs(self.values[predecessor] - self._best_q(predecessor))
+                if error > self.theta:
+                    queue.update(predecessor, -error)

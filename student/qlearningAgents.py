@@ -80,3 +80,58 @@ class QLearningAgent(ReinforcementAgent):
 
     def getValue(self, state):
         return self.computeValueFromQValues(state)
+
+
+class PacmanQAgent(QLearningAgent):
+    """QLearningAgent with the defaults of the Pac-Man game (nothing to write here)."""
+
+    def __init__(self, epsilon=0.05, gamma=0.8, alpha=0.2, numTraining=0, **args):
+        args["epsilon"] = epsilon
+        args["gamma"] = gamma
+        args["alpha"] = alpha
+        args["numTraining"] = numTraining
+        self.index = 0
+        QLearningAgent.__init__(self, **args)
+
+    def getAction(self, state):
+        action = QLearningAgent.getAction(self, state)
+        self.doAction(state, action)
+        return action
+
+
+class ApproximateQAgent(PacmanQAgent):
+    """Approximate Q-learning: instead of a table, one weight per feature.
+
+        Q(state, action) = sum over features f of  w[f] * value of f in (state, action)
+
+    ``self.featExtractor.getFeatures(state, action)`` gives the features as a
+    ``util.Counter`` (feature -> value); keep the weights in ``self.weights`` (a
+    ``util.Counter`` too, so that ``self.weights * features`` is the dot product).
+    Everything else (getAction, computeValueFromQValues, ...) comes from QLearningAgent.
+    """
+
+    def __init__(self, extractor="IdentityExtractor", **args):
+        self.featExtractor = util.lookup(extractor, globals())()
+        PacmanQAgent.__init__(self, **args)
+        self.weights = util.Counter()
+
+    def getWeights(self):
+        return self.weights
+
+    def getQValue(self, state, action):
+        """w . f(state, action)."""
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def update(self, state, action, nextState, reward):
+        """Move every weight along its feature, by the temporal-difference error:
+
+        difference = (reward + discount * V(nextState)) - Q(state, action)
+        w[f] <- w[f] + alpha * difference * f(state, action)     for every feature f
+        """
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+    def final(self, state):
+        """Called at the end of each game; nothing to add here."""
+        PacmanQAgent.final(self, state)

@@ -76,3 +76,44 @@ class ValueIterationAgent(ValueEstimationAgent):
 
     def getQValue(self, state, action):
         return self.computeQValueFromValues(state, action)
+
+
+class AsynchronousValueIterationAgent(ValueIterationAgent):
+    """Value iteration that updates one state per iteration, cycling through the states.
+
+    Iteration i updates only the state ``states[i % len(states)]`` of
+    ``self.mdp.getStates()``, in place, with the same rule as batch value iteration
+    (the best Q-value computed from the current values). When that state is terminal,
+    nothing changes in that iteration (it still counts as one).
+    """
+
+    def __init__(self, mdp, discount=0.9, iterations=1000):
+        ValueIterationAgent.__init__(self, mdp, discount, iterations)
+
+    def runValueIteration(self):
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()
+
+
+class PrioritizedSweepingValueIterationAgent(AsynchronousValueIterationAgent):
+    """Prioritized sweeping: update first the states whose values are most wrong.
+
+    1. For every state s, find its predecessors: the states that reach s with a
+       probability above 0 under some action.
+    2. Make an empty ``util.PriorityQueue``. For every non-terminal state s, in
+       ``getStates()`` order, let diff = |V(s) - max over a of Q(s, a)| and push s with
+       priority -diff (the queue pops the lowest priority first, so the largest error
+       comes out first).
+    3. For each of ``self.iterations`` iterations: stop when the queue is empty; pop a
+       state s and, unless it is terminal, set V(s) to its best Q-value; then for each
+       predecessor p of s, let diff = |V(p) - max over a of Q(p, a)| and, if
+       diff > theta, call ``queue.update(p, -diff)``.
+    """
+
+    def __init__(self, mdp, discount=0.9, iterations=100, theta=1e-5):
+        self.theta = theta
+        ValueIterationAgent.__init__(self, mdp, discount, iterations)
+
+    def runValueIteration(self):
+        "*** YOUR CODE HERE ***"
+        util.raiseNotDefined()

@@ -11,6 +11,7 @@ import pytest
 from .conftest import FIXTURES, ROOT
 
 Q1 = os.path.join(ROOT, "test_cases", "q1")
+ALL_QUESTIONS = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10"]
 
 
 def report_of(result):
@@ -24,17 +25,17 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     report = report_of(result)
     assert report["schema"] == "rlgrade.report/1"
     assert report["score"] == 0 and report["max_score"] > 0
-    files = {
-        "q1": "valueIterationAgents.py",
-        "q6": "qlearningAgents.py",
-        "q7": "qlearningAgents.py",
-    }
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
+            if question["id"] in ("q2", "q3", "q8"):  # analysis: built on q1 and q6
+                assert test["message"].startswith("skipped: it builds on q")
+                continue
+            vi = question["id"] in ("q1", "q4", "q5")
+            file = "valueIterationAgents.py" if vi else "qlearningAgents.py"
             assert test["message"].startswith("not implemented: ")
             assert "still calls util.raiseNotDefined()" in test["message"]
-            assert f"{files[question['id']]}, line" in test["message"]
+            assert f"{file}, line" in test["message"]
     q1 = report["questions"][0]["tests"][0]["message"]
     assert "ValueIterationAgent.runValueIteration" in q1
 
@@ -43,8 +44,8 @@ def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 16
-    assert [q["id"] for q in report["questions"]] == ["q1", "q6", "q7"]
+    assert report["score"] == report["max_score"] == 38
+    assert [q["id"] for q in report["questions"]] == ALL_QUESTIONS
     assert all(t["passed"] and t["score"] == 1 for q in report["questions"] for t in q["tests"])
     assert {"id", "title", "score", "max_score", "tests"} <= set(report["questions"][0])
     assert {"id", "passed", "score", "max_score", "message", "duration_s"} <= set(
@@ -55,7 +56,7 @@ def test_reference_gets_full_marks(cli):
 def test_classic_solved_files_get_full_marks(cli):
     result = cli("--student-dir", os.path.join(FIXTURES, "classic_solution"), "--json", "-")
     assert result.returncode == 0, result.stderr
-    assert report_of(result)["score"] == 16
+    assert report_of(result)["score"] == 38
 
 
 def test_an_agent_wrong_at_one_state_is_told_where(cli):
@@ -127,11 +128,19 @@ def test_questions_whose_file_is_missing_fail_and_the_others_are_graded(cli, tmp
     result = cli("--student-dir", folder, "--json", "-")
     assert result.returncode == 1
     by_id = {q["id"]: q for q in report_of(result)["questions"]}
-    assert by_id["q1"]["score"] == by_id["q1"]["max_score"]
-    for qid in ("q6", "q7"):
+    for qid in ("q1", "q4", "q5"):
+        assert by_id[qid]["score"] == by_id[qid]["max_score"]
+    for qid, file in (
+        ("q6", "qlearningAgents"),
+        ("q7", "qlearningAgents"),
+        ("q10", "qlearningAgents"),
+        ("q2", "analysis"),
+        ("q3", "analysis"),
+    ):
         assert by_id[qid]["score"] == 0
         for test in by_id[qid]["tests"]:
-            assert test["message"] == "file not found: submission/qlearningAgents.py"
+            assert test["message"] == f"file not found: submission/{file}.py"
+    assert by_id["q8"]["tests"][0]["message"].startswith("skipped: it builds on q6")
 
 
 def test_an_exception_in_student_code_shows_the_student_frames(cli, tmp_path):
@@ -155,7 +164,8 @@ def test_a_missing_student_folder_is_an_error(cli, tmp_path):
 def test_an_unknown_flag_prints_usage_and_questions(cli):
     result = cli("--frobnicate")
     assert result.returncode == 2
-    assert "usage:" in result.stderr and "questions: q1 q6 q7" in result.stderr
+    assert "usage:" in result.stderr
+    assert "questions: " + " ".join(ALL_QUESTIONS) in result.stderr
 
 
 def test_an_unknown_question_lists_the_questions(cli):

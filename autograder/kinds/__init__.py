@@ -11,7 +11,16 @@
 
 import importlib
 
-KINDS = ("value_iteration", "q_learning_replay", "epsilon_greedy", "q_learning_live")
+KINDS = (
+    "value_iteration",
+    "async_value_iteration",
+    "prioritized_sweeping",
+    "q_learning_replay",
+    "epsilon_greedy",
+    "q_learning_live",
+    "analysis_policy",
+    "approximate_q_replay",
+)
 
 
 def get(kind: str):

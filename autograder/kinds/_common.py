@@ -65,6 +65,15 @@ def read_agent(agent, ctx, states, actions_of, with_values=True, with_policy=Tru
     return {"values": values, "qvalues": qvalues, "policy": policy}
 
 
+def read_weights(weights) -> list:
+    """In the worker: a weights table (feature -> number) as JSON pairs, in key order."""
+    items = []
+    for feature, value in dict(weights).items():
+        items.append([encode_state(feature), encode_number(value)])
+    items.sort(key=lambda item: repr(item[0]))
+    return items
+
+
 def error_message(error: dict, hint: str = "") -> str:
     """The worker's error in a paragraph: the message, a hint, the student's frames."""
     message = error.get("message", "the agent failed")

@@ -55,6 +55,8 @@ def make_agent(ctx, cls, agent_spec: dict, action_fn):
     }
     if "numTraining" in agent_spec:
         arguments["numTraining"] = agent_spec["numTraining"]
+    if "extractor" in agent_spec:
+        arguments["extractor"] = agent_spec["extractor"]
     shown = ", ".join(f"{k}={v}" for k, v in arguments.items() if k != "actionFn")
     return ctx.call(f"constructing {cls.__name__}({shown})", lambda: cls(**arguments))
 
@@ -96,7 +98,11 @@ def work(payload: dict, ctx) -> dict:
             done = 0
         replay(ctx, agent, payload["transitions"], done, after)
         done = after
-        outputs.append(_common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions))
+        output = _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
+        if "extractor" in payload["agent"]:
+            weights = ctx.call("calling getWeights()", agent.getWeights)
+            output["weights"] = _common.read_weights(weights)
+        outputs.append(output)
     return {"checkpoints": outputs}
 
 
@@ -119,7 +125,7 @@ def grade(test, session) -> Outcome:
         compare.tolerance_of(data),
         label,
         session.hide_expected,
-        order=("qvalues", "values", "policy"),
+        order=("qvalues", "values", "policy", "weights"),
     )
     if failing is None:
         return Outcome(True, "", output)
@@ -137,11 +143,18 @@ def skeleton(data: dict) -> dict:
     return copy
 
 
+def expectations(output: dict, tolerance) -> dict:
+    expected = _common.expectations(output, tolerance)
+    if "weights" in output:
+        expected["weights"] = [{"feature": f, "value": w} for f, w in output["weights"]]
+    return expected
+
+
 def generate(data: dict, run) -> dict:
     outputs = run(payload(data))["checkpoints"]
     tolerance = compare.tolerance_of(data)
     for checkpoint, output in zip(data["checkpoints"], outputs):
-        checkpoint.update(_common.expectations(output, tolerance))
+        checkpoint.update(expectations(output, tolerance))
     return data
 
 
@@ -205,6 +218,8 @@ def mistake_hint(data: dict, position: int, output: dict, mismatches) -> str:
         return "the Q-values are right but the values are not: check computeValueFromQValues"
     if mismatches and all(m.what == "policy" for m in mismatches):
         return "the Q-values are right but the greedy action is not: check computeActionFromQValues"
+    if data["agent"].get("extractor", "IdentityExtractor") != "IdentityExtractor":
+        return ""  # the simulations below are tabular
     after = data["checkpoints"][position]["after"]
     actual = compare.index_outputs(output)["qvalues"]
     if not actual or not all(isinstance(v, float) for v in actual.values()):

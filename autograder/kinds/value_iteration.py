@@ -1,4 +1,6 @@
-"""Batch value iteration on a gridworld (``ValueIterationAgent``).
+"""Value iteration on a gridworld: ``ValueIterationAgent`` (batch), and through the
+kinds ``async_value_iteration`` and ``prioritized_sweeping`` the asynchronous and
+prioritized-sweeping agents, which take the same inputs.
 
 Each checkpoint builds a fresh agent with its number of iterations on a fresh MDP, then
 reads every state's value, every legal action's Q-value and the greedy action.
@@ -30,16 +32,20 @@ def work(payload: dict, ctx) -> dict:
     agent_spec = payload["agent"]
     cls = ctx.load_class(MODULE, agent_spec["class"])
     discount = agent_spec["discount"]
+    extra = [agent_spec["theta"]] if "theta" in agent_spec else []
+    shown_extra = f", theta={agent_spec['theta']}" if extra else ""
     outputs = []
     for iterations in payload["iterations"]:
         mdp = _common.build_gridworld(payload["environment"])
         states = mdp.getStates()
         agent = ctx.call(
-            f"constructing {cls.__name__}(mdp, discount={discount}, iterations={iterations})",
+            f"constructing {cls.__name__}(mdp, discount={discount}, "
+            f"iterations={iterations}{shown_extra})",
             cls,
             mdp,
             discount,
             iterations,
+            *extra,
         )
         ctx.doing = f"reading the agent after {iterations} iterations"
         outputs.append(_common.read_agent(agent, ctx, states, mdp.getPossibleActions))

@@ -34,12 +34,19 @@ def raiseNotDefined():
     :class:`NotDefinedError`, so the grader can report which method is missing and go
     on grading everything else.
     """
-    caller = inspect.stack(context=0)[1]
-    method = caller.function
-    owner = caller.frame.f_locals.get("self")
+    frame = inspect.currentframe().f_back
+    code = frame.f_code
+    method = code.co_name
+    owner = frame.f_locals.get("self")
     if owner is not None:
-        method = f"{type(owner).__name__}.{method}"
-    raise NotDefinedError(method, caller.filename, caller.lineno)
+        # Name the class that defines the method, not the subclass it was called on.
+        for cls in type(owner).__mro__:
+            if getattr(cls.__dict__.get(method), "__code__", None) is code:
+                method = f"{cls.__name__}.{method}"
+                break
+        else:
+            method = f"{type(owner).__name__}.{method}"
+    raise NotDefinedError(method, code.co_filename, frame.f_lineno)
 
 
 class Counter(dict):

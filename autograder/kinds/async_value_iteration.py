@@ -1,0 +1,12 @@
+"""Cyclic (asynchronous) value iteration: the value_iteration kind, another class."""
+
+from autograder.kinds.value_iteration import (  # noqa: F401  (the kind's interface)
+    MODULE,
+    check,
+    from_spec,
+    generate,
+    grade,
+    payload,
+    skeleton,
+    work,
+)
