@@ -35,11 +35,15 @@ class Mismatch:
     actual: object
 
     def describe(self, hide_expected: bool = False) -> str:
-        state = show_state(self.state)
+        state = show_state(self.state) if self.what not in ("probability", "reward") else None
         if self.what == "value":
             subject = f"V({state})"
         elif self.what == "weight":
             subject = f"the weight of feature {state}"
+        elif self.what in ("probability", "reward"):
+            s, a, t = self.state
+            letter = "T^" if self.what == "probability" else "R^"
+            subject = f"{letter}({show_state(s)}, {a!r}, {show_state(t)})"
         elif self.what == "qvalue":
             subject = f"Q({state}, {self.action!r})"
         else:
@@ -62,10 +66,13 @@ def index_outputs(outputs: dict) -> dict:
         "qvalues": {(state_key(s), a): q for s, a, q in outputs.get("qvalues", [])},
         "policy": {state_key(s): a for s, a in outputs.get("policy", [])},
         "weights": {state_key(f): w for f, w in outputs.get("weights", [])},
+        "model": {
+            (state_key(s), a, state_key(t)): (p, r) for s, a, t, p, r in outputs.get("model", [])
+        },
     }
 
 
-ORDER = ("values", "qvalues", "policy", "weights")
+ORDER = ("values", "qvalues", "policy", "weights", "model")
 
 
 def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> list[Mismatch]:
@@ -96,6 +103,15 @@ def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> 
         got = actual["weights"].get(key, 0.0)  # a feature never updated has weight 0
         if not close(got, entry["value"], tolerance):
             mismatches.append(Mismatch("weight", key, None, entry["value"], got))
+    mismatches = found["model"]
+    for entry in expected.get("model", []):
+        key = (state_key(entry["state"]), entry["action"], state_key(entry["next"]))
+        nothing = {"__type__": "nothing", "repr": "no value"}
+        probability, reward = actual["model"].get(key, (nothing, nothing))
+        if not close(probability, entry["probability"], tolerance):
+            mismatches.append(Mismatch("probability", key, None, entry["probability"], probability))
+        if not close(reward, entry["reward"], tolerance):
+            mismatches.append(Mismatch("reward", key, None, entry["reward"], reward))
     return [mismatch for name in order for mismatch in found[name]]
 
 

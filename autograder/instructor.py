@@ -204,13 +204,17 @@ def _difference(stored, fresh, tolerance, field):
                 return found
         return None
     if isinstance(stored, list) and isinstance(fresh, list):
-        if stored and all(isinstance(e, dict) and "state" in e for e in stored + fresh):
+        keyed = all(
+            isinstance(e, dict) and ("state" in e or "feature" in e) for e in stored + fresh
+        )
+        if stored and keyed:
             table = {_entry_key(e): e for e in fresh}
             for position, entry in enumerate(stored):
                 inner = f"{field}[{position}]"
                 other = table.get(_entry_key(entry))
                 if other is None:
-                    return inner, f"the reference has no entry for {show_state(entry['state'])}"
+                    what = show_state(entry.get("state", entry.get("feature")))
+                    return inner, f"the reference has no entry for {what}"
                 found = _difference(entry, other, tolerance, inner)
                 if found:
                     return found
@@ -235,4 +239,7 @@ def _difference(stored, fresh, tolerance, field):
 
 
 def _entry_key(entry: dict):
-    return (state_key(entry["state"]), entry.get("action"))
+    """What identifies an entry of a list of expectations."""
+    if "feature" in entry:
+        return ("feature", state_key(entry["feature"]))
+    return (state_key(entry["state"]), entry.get("action"), state_key(entry.get("next")))

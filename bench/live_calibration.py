@@ -17,7 +17,7 @@ import time
 
 from _timing import ROOT
 
-from autograder.kinds import q_learning_live
+from autograder.kinds import _common, q_learning_live
 from autograder.protocol import decode_state
 from autograder.worker import Context
 from environments.loading import load_agent_module
@@ -32,8 +32,12 @@ IMPLEMENTATIONS = {
 def calibrate(data: dict, seeds: int):
     mdp_goal = decode_state(data["goal"])
     rows = {}
+    class_name = data["agent"]["class"]
+    module = _common.CLASS_MODULES[class_name]
     for name, folder in IMPLEMENTATIONS.items():
-        cls = load_agent_module(folder, "qlearningAgents").QLearningAgent
+        if not os.path.exists(os.path.join(folder, f"{module}.py")):
+            continue
+        cls = getattr(load_agent_module(folder, module), class_name)
         learned, passed = [], 0
         started = time.perf_counter()
         for seed in range(seeds):
@@ -62,8 +66,9 @@ def calibrate(data: dict, seeds: int):
 if __name__ == "__main__":
     seeds = int(sys.argv[1]) if len(sys.argv) > 1 else 1000
     files = sys.argv[2:] or sorted(
-        os.path.join(ROOT, "test_cases", "q7", name)
-        for name in os.listdir(os.path.join(ROOT, "test_cases", "q7"))
+        os.path.join(ROOT, "test_cases", question, name)
+        for question in ("q7", "q14")
+        for name in os.listdir(os.path.join(ROOT, "test_cases", question))
         if "live" in name
     )
     for path in files:

@@ -11,7 +11,15 @@ import pytest
 from .conftest import FIXTURES, ROOT
 
 Q1 = os.path.join(ROOT, "test_cases", "q1")
-ALL_QUESTIONS = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10"]
+ALL_QUESTIONS = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10", "q11", "q12", "q13", "q14"]
+CLASSIC = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10"]  # what classic files cover
+MODULE_OF = {
+    "q1": "valueIterationAgents",
+    "q4": "valueIterationAgents",
+    "q5": "valueIterationAgents",
+    "q12": "passiveAgents",
+    "q13": "passiveAgents",
+}
 
 
 def report_of(result):
@@ -28,11 +36,10 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
-            if question["id"] in ("q2", "q3", "q8"):  # analysis: built on q1 and q6
+            if question["id"] in ("q2", "q3", "q8", "q11", "q14"):  # built on q1 or q6
                 assert test["message"].startswith("skipped: it builds on q")
                 continue
-            vi = question["id"] in ("q1", "q4", "q5")
-            file = "valueIterationAgents.py" if vi else "qlearningAgents.py"
+            file = MODULE_OF.get(question["id"], "qlearningAgents") + ".py"
             assert test["message"].startswith("not implemented: ")
             assert "still calls util.raiseNotDefined()" in test["message"]
             assert f"{file}, line" in test["message"]
@@ -44,7 +51,7 @@ def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 38
+    assert report["score"] == report["max_score"] == 48
     assert [q["id"] for q in report["questions"]] == ALL_QUESTIONS
     assert all(t["passed"] and t["score"] == 1 for q in report["questions"] for t in q["tests"])
     assert {"id", "title", "score", "max_score", "tests"} <= set(report["questions"][0])
@@ -54,7 +61,14 @@ def test_reference_gets_full_marks(cli):
 
 
 def test_classic_solved_files_get_full_marks(cli):
-    result = cli("--student-dir", os.path.join(FIXTURES, "classic_solution"), "--json", "-")
+    result = cli(
+        "--student-dir",
+        os.path.join(FIXTURES, "classic_solution"),
+        "--json",
+        "-",
+        "-q",
+        ",".join(CLASSIC),
+    )
     assert result.returncode == 0, result.stderr
     assert report_of(result)["score"] == 38
 

@@ -20,6 +20,9 @@ KINDS = (
     "q_learning_live",
     "analysis_policy",
     "approximate_q_replay",
+    "model_based",
+    "direct_evaluation",
+    "td_learning",
 )
 
 

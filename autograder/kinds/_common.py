@@ -6,6 +6,24 @@ from autograder import compare
 from autograder.errors import GraderError
 from autograder.protocol import decode_state, encode_action, encode_number, encode_state
 
+# Which agent file defines each class the kinds build.
+CLASS_MODULES = {
+    "ValueIterationAgent": "valueIterationAgents",
+    "AsynchronousValueIterationAgent": "valueIterationAgents",
+    "PrioritizedSweepingValueIterationAgent": "valueIterationAgents",
+    "QLearningAgent": "qlearningAgents",
+    "ApproximateQAgent": "qlearningAgents",
+    "ExplorationQAgent": "passiveAgents",
+    "ModelBasedLearner": "passiveAgents",
+    "DirectEvaluationAgent": "passiveAgents",
+    "TDAgent": "passiveAgents",
+}
+
+
+def load_agent_class(ctx, class_name: str):
+    """In the worker: the class, from the agent file that defines it."""
+    return ctx.load_class(CLASS_MODULES[class_name], class_name)
+
 
 def check_gridworld(environment: dict, where: str):
     """The Gridworld of a test file's environment, or an error naming the field."""

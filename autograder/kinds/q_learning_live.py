@@ -118,7 +118,7 @@ def run_live(cls, payload: dict, ctx, after_episode=None):
 
 
 def work(payload: dict, ctx) -> dict:
-    cls = ctx.load_class(MODULE, payload["agent"]["class"])
+    cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     paths = run_live(cls, payload, ctx)
     return {"rollouts": [[[encode_state(s) for s in path], bad] for path, bad in paths]}
 

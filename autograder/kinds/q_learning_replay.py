@@ -55,8 +55,9 @@ def make_agent(ctx, cls, agent_spec: dict, action_fn):
     }
     if "numTraining" in agent_spec:
         arguments["numTraining"] = agent_spec["numTraining"]
-    if "extractor" in agent_spec:
-        arguments["extractor"] = agent_spec["extractor"]
+    for name in ("extractor", "explorationBonus"):
+        if name in agent_spec:
+            arguments[name] = agent_spec[name]
     shown = ", ".join(f"{k}={v}" for k, v in arguments.items() if k != "actionFn")
     return ctx.call(f"constructing {cls.__name__}({shown})", lambda: cls(**arguments))
 
@@ -88,7 +89,7 @@ def payload(data: dict) -> dict:
 
 def work(payload: dict, ctx) -> dict:
     random.seed(payload["seed"])
-    cls = ctx.load_class(MODULE, payload["agent"]["class"])
+    cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     mdp = _common.build_gridworld(payload["environment"])
     agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
     outputs, done = [], 0
@@ -220,6 +221,8 @@ def mistake_hint(data: dict, position: int, output: dict, mismatches) -> str:
         return "the Q-values are right but the greedy action is not: check computeActionFromQValues"
     if data["agent"].get("extractor", "IdentityExtractor") != "IdentityExtractor":
         return ""  # the simulations below are tabular
+    if data["agent"]["class"] != "QLearningAgent":
+        return ""  # ... and without an exploration function
     after = data["checkpoints"][position]["after"]
     actual = compare.index_outputs(output)["qvalues"]
     if not actual or not all(isinstance(v, float) for v in actual.values()):

@@ -1,0 +1,151 @@
+"""Pieces shared by the passive-learning kinds (model_based, direct_evaluation,
+td_learning): recorded episodes in, values (and a model) out."""
+
+from __future__ import annotations
+
+from autograder import compare
+from autograder.errors import GraderError
+from autograder.kinds import _common
+from autograder.protocol import decode_state, encode_number
+from autograder.results import Outcome
+
+MODULE = "passiveAgents"
+
+
+def check(data: dict, where: str) -> None:
+    for e, episode in enumerate(data["episodes"]):
+        if not episode:
+            raise GraderError("an episode needs at least one transition", where, f"episodes[{e}]")
+    count_name = "after_episodes" if "after_episodes" in data["checkpoints"][0] else "after"
+    limit = len(data["episodes"]) if count_name == "after_episodes" else len(flat(data))
+    for index, checkpoint in enumerate(data["checkpoints"]):
+        if checkpoint.get(count_name, 0) > limit:
+            raise GraderError(
+                f"there are only {limit}", where, f"checkpoints[{index}].{count_name}"
+            )
+
+
+def flat(data: dict) -> list:
+    return [transition for episode in data["episodes"] for transition in episode]
+
+
+def decoded(transition):
+    state, action, next_state, reward = transition
+    return decode_state(state), action, decode_state(next_state), reward
+
+
+def states_of(episodes) -> list:
+    """Every state of the episodes, in the order first seen (as JSON)."""
+    seen = []
+    for episode in episodes:
+        for state, _, next_state, _ in episode:
+            for s in (state, next_state):
+                if s not in seen:
+                    seen.append(s)
+    return seen
+
+
+def read_values(agent, ctx, states) -> list:
+    values = []
+    for shown in states:
+        state = decode_state(shown)
+        value = ctx.call(f"calling getValue({state!r})", agent.getValue, state)
+        values.append([shown, encode_number(value)])
+    return values
+
+
+def observe(ctx, agent, transition, method="observeTransition"):
+    state, action, next_state, reward = decoded(transition)
+    ctx.call(
+        f"calling {method}({state!r}, {action!r}, {next_state!r}, {reward!r})",
+        getattr(agent, method),
+        state,
+        action,
+        next_state,
+        reward,
+    )
+
+
+def grade_checkpoints(test, session, payload, label, hint=None) -> Outcome:
+    data = test.data
+    response = session.run(test, payload)
+    output = response.get("output", "")
+    if not response["ok"]:
+        return Outcome(False, _common.error_message(response["error"]), output)
+    outputs = response["result"]["checkpoints"]
+    failing = _common.first_failing(
+        data["checkpoints"],
+        outputs,
+        compare.tolerance_of(data),
+        label,
+        session.hide_expected,
+        order=("model", "values"),
+    )
+    if failing is None:
+        return Outcome(True, "", output)
+    message, position, mismatches = failing
+    text = hint(data, position, outputs[position]) if hint else ""
+    if text:
+        message += f"\nhint: {text}"
+    return Outcome(False, message, output, {"checkpoint": position})
+
+
+def matches(output: dict, simulated_values: dict, tolerance) -> bool:
+    actual = compare.index_outputs(output)["values"]
+    return bool(actual) and all(
+        compare.close(value, simulated_values.get(key, 0.0), tolerance)
+        for key, value in actual.items()
+    )
+
+
+def skeleton(data: dict, count_name: str) -> dict:
+    copy = {key: value for key, value in data.items() if key != "checkpoints"}
+    copy["checkpoints"] = [{count_name: cp[count_name]} for cp in data["checkpoints"]]
+    return copy
+
+
+def from_spec(spec: dict, count_name: str) -> dict:
+    data = dict(spec)
+    record = data.pop("record", None)
+    if record is not None:
+        from autograder.recording import record_gridworld
+
+        mdp = _common.check_gridworld(record["environment"], "spec")
+        transitions = record_gridworld(mdp, record["seed"], record["steps"])
+        episodes, current = [], []
+        for transition in transitions:
+            current.append(transition)
+            if transition[2] == "TERMINAL_STATE":
+                episodes.append(current)
+                current = []
+        data["episodes"] = episodes
+    total = len(data["episodes"]) if count_name == "after_episodes" else len(flat(data))
+    data["checkpoints"] = [
+        cp if isinstance(cp, dict) else {count_name: total if cp == "end" else cp}
+        for cp in data["checkpoints"]
+    ]
+    return data
+
+
+def generate(data: dict, run, extra=("values",)) -> dict:
+    outputs = run(payload_of(data))["checkpoints"]
+    for checkpoint, output in zip(data["checkpoints"], outputs):
+        for name in extra:
+            if name == "values":
+                checkpoint["values"] = [{"state": s, "value": v} for s, v in output["values"]]
+            if name == "model":
+                checkpoint["model"] = [
+                    {"state": s, "action": a, "next": t, "probability": p, "reward": r}
+                    for s, a, t, p, r in output["model"]
+                ]
+    return data
+
+
+def payload_of(data: dict) -> dict:
+    keys = ("agent", "episodes", "iterations")
+    payload = {key: data[key] for key in keys if key in data}
+    payload["checkpoints"] = data["checkpoints"]
+    count_name = "after_episodes" if "after_episodes" in data["checkpoints"][0] else "after"
+    payload["counts"] = [cp[count_name] for cp in data["checkpoints"]]
+    payload.pop("checkpoints")
+    return payload

@@ -1,0 +1,79 @@
+"""Direct evaluation (``DirectEvaluationAgent``): each state's value is the average of
+the returns observed after its visits. Episodes are fed in order to one agent
+(``startEpisode``, ``observeTransition`` per step, ``stopEpisode``); at each checkpoint
+(after that many episodes) the values of every state of the episodes are read."""
+
+from __future__ import annotations
+
+from autograder.kinds import _passive
+
+MODULE = _passive.MODULE
+COUNT = "after_episodes"
+check = _passive.check
+
+
+def payload(data: dict) -> dict:
+    return _passive.payload_of(data)
+
+
+def work(payload: dict, ctx) -> dict:
+    cls = ctx.load_class(MODULE, payload["agent"]["class"])
+    discount = payload["agent"]["discount"]
+    agent = ctx.call(f"constructing {cls.__name__}(discount={discount})", cls, discount)
+    states = _passive.states_of(payload["episodes"])
+    outputs, done = [], 0
+    for count in payload["counts"]:
+        for episode in payload["episodes"][done:count]:
+            ctx.call("calling startEpisode()", agent.startEpisode)
+            for transition in episode:
+                _passive.observe(ctx, agent, transition)
+            ctx.call("calling stopEpisode()", agent.stopEpisode)
+        done = count
+        outputs.append({"values": _passive.read_values(agent, ctx, states)})
+    return {"checkpoints": outputs}
+
+
+def label(position, checkpoint):
+    n = checkpoint[COUNT]
+    return f"after {n} episode{'s' if n != 1 else ''}"
+
+
+def simulate(data: dict, count: int, use_returns: bool) -> dict:
+    discount = data["agent"]["discount"]
+    sums, visits = {}, {}
+    for episode in data["episodes"][:count]:
+        future = 0.0
+        for transition in reversed(episode):
+            s, _, _, reward = _passive.decoded(transition)
+            future = reward + discount * future
+            sums[s] = sums.get(s, 0.0) + (future if use_returns else reward)
+            visits[s] = visits.get(s, 0) + 1
+    return {s: sums[s] / visits[s] for s in sums}
+
+
+def hint(data, position, output) -> str:
+    from autograder import compare
+
+    count = data["checkpoints"][position][COUNT]
+    if _passive.matches(output, simulate(data, count, False), compare.tolerance_of(data)):
+        return (
+            "your values are averages of the rewards; average the returns (the "
+            "discounted sum of the rewards from the visit to the end of the episode)"
+        )
+    return ""
+
+
+def grade(test, session):
+    return _passive.grade_checkpoints(test, session, payload(test.data), label, hint)
+
+
+def from_spec(spec: dict) -> dict:
+    return _passive.from_spec(spec, COUNT)
+
+
+def skeleton(data: dict) -> dict:
+    return _passive.skeleton(data, COUNT)
+
+
+def generate(data: dict, run) -> dict:
+    return _passive.generate(data, run)

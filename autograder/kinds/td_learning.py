@@ -1,0 +1,86 @@
+"""Temporal-difference value learning (``TDAgent``): one agent, built with ``alpha``,
+``discount`` and the ``initial_values``, is fed every transition of the episodes in
+order through ``update``; at each checkpoint (after that many transitions) the values of
+every state of the episodes are read."""
+
+from __future__ import annotations
+
+from autograder.kinds import _passive
+from autograder.protocol import decode_state
+
+MODULE = _passive.MODULE
+COUNT = "after"
+check = _passive.check
+
+
+def payload(data: dict) -> dict:
+    return _passive.payload_of(data)
+
+
+def initial(agent_spec: dict) -> dict:
+    return {decode_state(e["state"]): e["value"] for e in agent_spec.get("initial_values", [])}
+
+
+def work(payload: dict, ctx) -> dict:
+    spec = payload["agent"]
+    cls = ctx.load_class(MODULE, spec["class"])
+    values = initial(spec)
+    agent = ctx.call(
+        f"constructing {cls.__name__}(alpha={spec['alpha']}, discount={spec['discount']}, "
+        f"values={values!r})",
+        cls,
+        spec["alpha"],
+        spec["discount"],
+        values,
+    )
+    states = _passive.states_of(payload["episodes"])
+    transitions = _passive.flat({"episodes": payload["episodes"]})
+    outputs, done = [], 0
+    for count in payload["counts"]:
+        for transition in transitions[done:count]:
+            _passive.observe(ctx, agent, transition, "update")
+        done = count
+        outputs.append({"values": _passive.read_values(agent, ctx, states)})
+    return {"checkpoints": outputs}
+
+
+def label(position, checkpoint):
+    n = checkpoint[COUNT]
+    return f"after {n} update{'s' if n != 1 else ''}"
+
+
+def simulate(data: dict, count: int, learn_about: str) -> dict:
+    spec = data["agent"]
+    alpha, gamma = spec["alpha"], spec["discount"]
+    values = initial(spec)
+    for transition in _passive.flat(data)[:count]:
+        s, _, t, reward = _passive.decoded(transition)
+        target = s if learn_about == "left" else t
+        sample = reward + gamma * values.get(t, 0.0)
+        values[target] = (1 - alpha) * values.get(target, 0.0) + alpha * sample
+    return values
+
+
+def hint(data, position, output) -> str:
+    from autograder import compare
+
+    count = data["checkpoints"][position][COUNT]
+    if _passive.matches(output, simulate(data, count, "reached"), compare.tolerance_of(data)):
+        return "your update changes the value of the state reached; update the state left"
+    return ""
+
+
+def grade(test, session):
+    return _passive.grade_checkpoints(test, session, payload(test.data), label, hint)
+
+
+def from_spec(spec: dict) -> dict:
+    return _passive.from_spec(spec, COUNT)
+
+
+def skeleton(data: dict) -> dict:
+    return _passive.skeleton(data, COUNT)
+
+
+def generate(data: dict, run) -> dict:
+    return _passive.generate(data, run)
