@@ -34,3 +34,24 @@ def record_gridworld(mdp, seed: int, steps: int) -> list:
         next_state, reward = environment.doAction(action)
         transitions.append([encode_state(state), action, encode_state(next_state), reward])
     return transitions
+
+
+def record_crawler(environment: dict, seed: int, steps: int) -> list:
+    """Drive the simulated crawler with uniformly random legal actions.
+
+    The rewards are the physics engine's displacements, rounded to 1e-9 to keep the
+    files short. (The stored file is what grading uses: the physics never runs then.)"""
+    from environments.crawler import CrawlerStateSpace, CrawlingRobot, CrawlingRobotEnvironment
+
+    space = CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
+    env = CrawlingRobotEnvironment(
+        CrawlingRobot(space), invert_reward=environment.get("invert_reward", False)
+    )
+    rng = random.Random(seed)
+    transitions = []
+    for _ in range(steps):
+        state = env.getCurrentState()
+        action = rng.choice(list(env.getPossibleActions(state)))
+        next_state, reward = env.doAction(action)
+        transitions.append([list(state), action, list(next_state), round(reward, 9)])
+    return transitions

@@ -206,3 +206,68 @@ def _outline(axes, state):
                 linestyle="--",
             )
         )
+
+
+# -- the crawler -------------------------------------------------------------------------
+class CrawlerAnimation:
+    """Frames of the crawler drawn with matplotlib artists that are updated in place
+    (creating new artists per frame, or pymunk's deprecated matplotlib drawing, is about
+    ten times slower), written to a GIF with PillowWriter."""
+
+    def __init__(
+        self, path: str, fps: int = 20, width: float = 6.0, height: float = 2.6, view: float = 420.0
+    ):
+        from matplotlib.animation import PillowWriter
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Polygon
+
+        self.figure = _figure(width, height)
+        self.axes = self.figure.add_axes((0.02, 0.12, 0.96, 0.8))
+        self.axes.set_aspect("equal")
+        self.axes.set_yticks([])
+        self.view = view
+        self.axes.set_ylim(-15, 150)
+        self.axes.axhline(0, color="#555555", lw=2)
+        self.body = Polygon([(0, 0)] * 4, closed=True, facecolor="#3b6fb6", edgecolor="black")
+        self.axes.add_patch(self.body)
+        self.limbs = Line2D([], [], color="#e08a1e", lw=4, solid_capstyle="round")
+        self.axes.add_line(self.limbs)
+        self.text = self.axes.text(0.01, 0.92, "", transform=self.axes.transAxes, fontsize=9)
+        self.writer = PillowWriter(fps=fps)
+        self.writer.setup(self.figure, path, dpi=80)
+        self.frames = 0
+        self.start_x = None
+
+    def frame(self, robot, caption: str = "") -> None:
+        corners = robot.body_corners()
+        points = robot.limb_points()
+        if self.start_x is None:
+            self.start_x = robot.x
+        self.body.set_xy(corners)
+        self.limbs.set_data([p[0] for p in points], [p[1] for p in points])
+        centre = robot.x
+        self.axes.set_xlim(centre - self.view / 2, centre + self.view / 2)
+        distance = robot.x - self.start_x
+        self.text.set_text(f"{caption}  distance {distance:+.0f}")
+        self.writer.grab_frame()
+        self.frames += 1
+
+    def close(self) -> None:
+        self.writer.finish()
+
+
+def learning_curve(curve: list, path: str, title: str = "") -> None:
+    """Velocity (average reward per action over each window) against training steps."""
+    figure = _figure(6.0, 3.2)
+    axes = figure.add_subplot(1, 1, 1)
+    steps = [point["step"] for point in curve]
+    velocity = [point["velocity"] for point in curve]
+    axes.plot(steps, velocity, color="#3b6fb6", lw=1.8)
+    axes.axhline(0, color="#888888", lw=0.8)
+    axes.set_xlabel("training steps (actions)")
+    axes.set_ylabel("velocity (units per action)")
+    axes.grid(alpha=0.3)
+    if title:
+        axes.set_title(title, fontsize=10)
+    figure.tight_layout()
+    figure.savefig(path)

@@ -11,8 +11,8 @@ import pytest
 from .conftest import FIXTURES, ROOT
 
 Q1 = os.path.join(ROOT, "test_cases", "q1")
-ALL_QUESTIONS = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10", "q11", "q12", "q13", "q14"]
-CLASSIC = ["q1", "q2", "q3", "q4", "q5", "q6", "q7", "q8", "q10"]  # what classic files cover
+ALL_QUESTIONS = [f"q{n}" for n in range(1, 15)]
+CLASSIC = [f"q{n}" for n in range(1, 11)]  # what classic files cover
 MODULE_OF = {
     "q1": "valueIterationAgents",
     "q4": "valueIterationAgents",
@@ -36,7 +36,7 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
-            if question["id"] in ("q2", "q3", "q8", "q11", "q14"):  # built on q1 or q6
+            if question["id"] in ("q2", "q3", "q8", "q9", "q11", "q14"):  # built on q1 or q6
                 assert test["message"].startswith("skipped: it builds on q")
                 continue
             file = MODULE_OF.get(question["id"], "qlearningAgents") + ".py"
@@ -51,7 +51,7 @@ def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 48
+    assert report["score"] == report["max_score"] == 51
     assert [q["id"] for q in report["questions"]] == ALL_QUESTIONS
     assert all(t["passed"] and t["score"] == 1 for q in report["questions"] for t in q["tests"])
     assert {"id", "title", "score", "max_score", "tests"} <= set(report["questions"][0])
@@ -70,7 +70,7 @@ def test_classic_solved_files_get_full_marks(cli):
         ",".join(CLASSIC),
     )
     assert result.returncode == 0, result.stderr
-    assert report_of(result)["score"] == 38
+    assert report_of(result)["score"] == 41
 
 
 def test_an_agent_wrong_at_one_state_is_told_where(cli):
@@ -154,7 +154,8 @@ def test_questions_whose_file_is_missing_fail_and_the_others_are_graded(cli, tmp
         assert by_id[qid]["score"] == 0
         for test in by_id[qid]["tests"]:
             assert test["message"] == f"file not found: submission/{file}.py"
-    assert by_id["q8"]["tests"][0]["message"].startswith("skipped: it builds on q6")
+    for qid in ("q8", "q9", "q14"):
+        assert by_id[qid]["tests"][0]["message"].startswith("skipped: it builds on q6")
 
 
 def test_an_exception_in_student_code_shows_the_student_frames(cli, tmp_path):

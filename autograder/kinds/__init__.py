@@ -23,6 +23,8 @@ KINDS = (
     "model_based",
     "direct_evaluation",
     "td_learning",
+    "crawler_replay",
+    "crawler_live",
 )
 
 

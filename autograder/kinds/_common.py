@@ -40,6 +40,22 @@ def check_gridworld(environment: dict, where: str):
         raise GraderError(str(error), where, "environment.grid") from None
 
 
+def check_environment(environment: dict, where: str):
+    """The state space a replay runs in: a gridworld, or the crawler's buckets."""
+    if environment.get("type") == "crawler":
+        from environments.crawler import CrawlerStateSpace
+
+        return CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
+    return check_gridworld(environment, where)
+
+
+def build_environment(environment: dict):
+    """In the worker: what a replay needs of its environment (states, legal actions)."""
+    if environment.get("type") == "crawler":
+        return check_environment(environment, "")
+    return build_gridworld(environment)
+
+
 def check_states(data: dict, known: set, where: str, lists=("values", "qvalues", "policy")):
     """Every state a checkpoint names must be a state of the environment."""
     for index, checkpoint in enumerate(data.get("checkpoints", [])):

@@ -21,7 +21,7 @@ MODULE = "qlearningAgents"
 
 
 def check(data: dict, where: str) -> None:
-    gridworld = _common.check_gridworld(data["environment"], where)
+    gridworld = _common.check_environment(data["environment"], where)
     _common.check_states(data, set(gridworld.getStates()), where)
     check_transitions(data["transitions"], gridworld, where)
     count = len(data["transitions"])
@@ -90,7 +90,7 @@ def payload(data: dict) -> dict:
 def work(payload: dict, ctx) -> dict:
     random.seed(payload["seed"])
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
-    mdp = _common.build_gridworld(payload["environment"])
+    mdp = _common.build_environment(payload["environment"])
     agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
     outputs, done = [], 0
     for after in payload["after"]:
@@ -184,7 +184,7 @@ MISTAKES = {
 
 def simulate(data: dict, after: int, variant: str) -> dict:
     """Q-values after ``after`` updates of a Q-learner with a known mistake (or none)."""
-    mdp = _common.check_gridworld(data["environment"], "")
+    mdp = _common.check_environment(data["environment"], "")
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
     q: dict = {}
 
@@ -251,7 +251,11 @@ def from_spec(spec: dict) -> dict:
 
     data = dict(spec)
     record = data.pop("record", None)
-    if record is not None:
+    if record is not None and data["environment"].get("type") == "crawler":
+        from autograder.recording import record_crawler
+
+        data["transitions"] = record_crawler(data["environment"], record["seed"], record["steps"])
+    elif record is not None:
         mdp = _common.check_gridworld(data["environment"], "spec")
         data["transitions"] = record_gridworld(mdp, record["seed"], record["steps"])
     count = len(data["transitions"])

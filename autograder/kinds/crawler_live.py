@@ -1,0 +1,131 @@
+"""Q-learning on the live crawler: the student's agent learns by acting on the
+simulated robot, then its greedy policy is run from a fresh reset in a separate
+environment.
+
+The agent's ``random`` module is seeded with ``seed``; the physics has no randomness.
+Training takes ``steps`` actions with epsilon-greedy ``getAction`` and
+``observeTransition``; the evaluation takes ``eval_actions`` greedy actions
+(``getPolicy``) and measures the average velocity (displacement per action). With
+``invert_reward`` the agent is rewarded for moving backwards. The test passes when the
+velocity in the rewarded direction reaches ``min_velocity``.
+"""
+
+from __future__ import annotations
+
+import random
+
+from autograder.errors import GraderError
+from autograder.kinds import _common, q_learning_replay
+from autograder.protocol import describe_output, encode_action, encode_number
+from autograder.results import Outcome
+
+MODULE = "qlearningAgents"
+
+
+def check(data: dict, where: str) -> None:
+    if data["min_velocity"] <= 0:
+        raise GraderError(
+            "must be positive (the speed in the rewarded direction)", where, "min_velocity"
+        )
+
+
+def payload(data: dict) -> dict:
+    keys = ("environment", "agent", "steps", "seed", "eval_actions")
+    return {key: data[key] for key in keys}
+
+
+def train_and_evaluate(cls, payload: dict, ctx, curve_every: int = 0):
+    """Train on one robot, evaluate greedily on another; (velocity, curve, bad action)."""
+    from environments.crawler import CrawlerStateSpace, CrawlingRobot, CrawlingRobotEnvironment
+
+    environment = payload["environment"]
+    space = CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
+    invert = environment.get("invert_reward", False)
+    random.seed(payload["seed"])
+    env = CrawlingRobotEnvironment(CrawlingRobot(space), invert_reward=invert)
+    spec = dict(payload["agent"])
+    spec.setdefault("numTraining", 10**9)  # the crawler has no episodes to count
+    agent = q_learning_replay.make_agent(ctx, cls, spec, env.getPossibleActions)
+    curve, window = [], 0.0
+    for step in range(1, payload["steps"] + 1):
+        state = env.getCurrentState()
+        action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)
+        if action not in env.getPossibleActions(state):
+            return None, curve, encode_action(action)
+        next_state, reward = env.doAction(action)
+        ctx.call(
+            f"calling observeTransition({state!r}, {action!r}, {next_state!r}, ...)",
+            agent.observeTransition,
+            state,
+            action,
+            next_state,
+            reward,
+        )
+        window += reward
+        if curve_every and step % curve_every == 0:
+            curve.append({"step": step, "velocity": window / curve_every})
+            window = 0.0
+    evaluation = CrawlingRobotEnvironment(CrawlingRobot(space))
+    start = evaluation.crawlingRobot.x
+    for _ in range(payload["eval_actions"]):
+        state = evaluation.getCurrentState()
+        action = ctx.call(f"calling getPolicy({state!r})", agent.getPolicy, state)
+        if action not in evaluation.getPossibleActions(state):
+            return None, curve, encode_action(action)
+        evaluation.doAction(action)
+    velocity = (evaluation.crawlingRobot.x - start) / payload["eval_actions"]
+    return velocity, curve, None
+
+
+def work(payload: dict, ctx) -> dict:
+    cls = _common.load_agent_class(ctx, payload["agent"]["class"])
+    velocity, _, bad = train_and_evaluate(cls, payload, ctx)
+    return {"velocity": encode_number(velocity) if velocity is not None else None, "bad": bad}
+
+
+def grade(test, session) -> Outcome:
+    data = test.data
+    response = session.run(test, payload(data))
+    output = response.get("output", "")
+    if not response["ok"]:
+        return Outcome(False, _common.error_message(response["error"]), output)
+    result = response["result"]
+    backwards = data["environment"].get("invert_reward", False)
+    direction = "backwards" if backwards else "forwards"
+    if result["bad"] is not None:
+        return Outcome(
+            False,
+            f"the agent chose {describe_output(result['bad'])}, which is not "
+            "a legal action of the crawler",
+            output,
+        )
+    velocity = result["velocity"]
+    if not isinstance(velocity, float):
+        return Outcome(False, f"the velocity is {describe_output(velocity)}", output)
+    speed = -velocity if backwards else velocity
+    if speed >= data["min_velocity"]:
+        return Outcome(True, "", output)
+    wanted = "" if session.hide_expected else f" (at least {data['min_velocity']:g} is needed)"
+    return Outcome(
+        False,
+        f"after {data['steps']} actions of learning, the greedy policy moves the robot "
+        f"{velocity:+.2f} units per action, rewarded for crawling {direction}{wanted}",
+        output,
+    )
+
+
+def from_spec(spec: dict) -> dict:
+    return dict(spec)
+
+
+def skeleton(data: dict) -> dict:
+    return dict(data)
+
+
+def generate(data: dict, run) -> dict:
+    result = run(payload(data))
+    backwards = data["environment"].get("invert_reward", False)
+    speed = -result["velocity"] if backwards else result["velocity"]
+    if speed < data["min_velocity"]:
+        raise ValueError(f"the reference reaches only {speed:.2f}: lower the threshold")
+    return data

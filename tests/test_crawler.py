@@ -1,0 +1,184 @@
+"""The pymunk crawler: determinism, stability, rewards, legal actions, grading, runner."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from environments.crawler import (
+    ACTIONS,
+    CrawlerStateSpace,
+    CrawlingRobot,
+    CrawlingRobotEnvironment,
+)
+
+from .conftest import FIXTURES, ROOT
+
+TRAJECTORY = """
+import hashlib, random, struct, sys
+sys.path.insert(0, sys.argv[1])
+from environments.crawler import CrawlingRobotEnvironment
+env = CrawlingRobotEnvironment()
+rng = random.Random(int(sys.argv[2]))
+digest = hashlib.sha256()
+for _ in range(300):
+    action = rng.choice(env.getPossibleActions(env.getCurrentState()))
+    _, reward = env.doAction(action)
+    robot = env.crawlingRobot
+    digest.update(struct.pack("<4d", reward, robot.x, robot.body.position.y, robot.tilt))
+print(digest.hexdigest())
+"""
+
+
+def trajectory_hash(seed: int) -> str:
+    result = subprocess.run(
+        [sys.executable, "-c", TRAJECTORY, ROOT, str(seed)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return result.stdout.strip()
+
+
+def test_the_same_seed_gives_the_same_trajectory_in_two_processes():
+    first, second = trajectory_hash(5), trajectory_hash(5)
+    assert first == second
+    assert trajectory_hash(6) != first
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.lists(st.integers(0, 3), min_size=1, max_size=150))
+def test_random_actions_never_flip_the_body_or_explode(choices):
+    env = CrawlingRobotEnvironment()
+    robot = env.crawlingRobot
+    for choice in choices:
+        legal = env.getPossibleActions(env.getCurrentState())
+        env.doAction(legal[choice % len(legal)])
+        speed, spin = robot.speeds()
+        assert abs(robot.tilt) < 0.6, "the body tipped over"
+        assert speed < 1000 and spin < 20, "the simulation exploded"
+        assert -10 < robot.body.position.y < 80
+
+
+def test_reward_is_the_forward_displacement_and_inverting_negates_it():
+    forward = CrawlingRobotEnvironment()
+    backward = CrawlingRobotEnvironment(invert_reward=True)
+    plan = ["arm-down", "hand-up", "hand-up", "arm-up", "hand-down", "hand-down"] * 5
+    for action in plan:
+        before = forward.crawlingRobot.x
+        _, reward = forward.doAction(action)
+        assert reward == pytest.approx(forward.crawlingRobot.x - before, abs=1e-12)
+        _, inverted = backward.doAction(action)
+        assert inverted == -reward  # same physics, no randomness
+
+
+def test_a_learned_gait_moves_forwards_and_the_inverted_one_backwards():
+    from autograder.kinds import crawler_live
+    from autograder.worker import Context
+    from environments.loading import load_agent_module
+
+    cls = load_agent_module(os.path.join(ROOT, "reference"), "qlearningAgents").QLearningAgent
+    common = {
+        "agent": {"class": "QLearningAgent", "alpha": 0.8, "epsilon": 0.5, "discount": 0.9},
+        "steps": 2500,
+        "seed": 3,
+        "eval_actions": 50,
+    }
+    environment = {"type": "crawler", "arm_buckets": 7, "hand_buckets": 9}
+    ahead, _, _ = crawler_live.train_and_evaluate(
+        cls, {**common, "environment": environment}, Context(ROOT)
+    )
+    back, _, _ = crawler_live.train_and_evaluate(
+        cls, {**common, "environment": {**environment, "invert_reward": True}}, Context(ROOT)
+    )
+    assert ahead > 1.0 and back < -1.0
+
+
+def test_bucket_limits_and_legal_actions_at_the_edges():
+    space = CrawlerStateSpace(7, 9)
+    assert len(space.getStates()) == 63
+    assert space.getPossibleActions((0, 0)) == ("arm-up", "hand-up")
+    assert space.getPossibleActions((6, 8)) == ("arm-down", "hand-down")
+    assert space.getPossibleActions((3, 4)) == ACTIONS
+    assert space.next_state((3, 4), "hand-down") == (3, 3)
+    with pytest.raises(ValueError):
+        space.next_state((6, 4), "arm-up")
+    env = CrawlingRobotEnvironment(CrawlingRobot(space))
+    for _ in range(10):
+        env.doAction("arm-up") if "arm-up" in env.getPossibleActions(env.state) else None
+    assert env.getCurrentState()[0] == 6
+    assert "arm-up" not in env.getPossibleActions(env.getCurrentState())
+
+
+def test_crawler_questions_grade_reference_full_and_the_classic_solution_too(cli):
+    for folder in (os.path.join(ROOT, "reference"), os.path.join(FIXTURES, "classic_solution")):
+        result = cli("--student-dir", folder, "-q", "q9", "--json", "-")
+        assert result.returncode == 0, result.stdout
+        assert json.loads(result.stdout)["score"] == 3
+
+
+def test_crawler_replay_needs_no_physics():
+    from autograder.kinds import _common
+
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1])\n"
+        "from autograder import discovery\n"
+        "discovery.load_question(sys.argv[1] + '/test_cases/q9')\n"
+        "print('pymunk' in sys.modules)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, ROOT], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip() == "False"
+    assert _common.build_environment({"type": "crawler", "arm_buckets": 7, "hand_buckets": 9})
+
+
+def test_runner_json_is_reproducible_and_the_pictures_are_written(cli, tmp_path):
+    outputs = []
+    for name in ("a", "b"):
+        path = tmp_path / f"{name}.json"
+        result = cli(
+            "--agent-dir",
+            os.path.join(ROOT, "reference"),
+            "--steps",
+            "2500",
+            "--seed",
+            "4",
+            "--json",
+            path,
+            module="environments.crawler",
+        )
+        assert result.returncode == 0, result.stderr
+        outputs.append(path.read_text())
+    assert outputs[0] == outputs[1]
+    data = json.loads(outputs[0])
+    assert data["steps"] == 2500 and data["greedy_velocity"] > 1.0
+    assert len(data["curve"]) == 50 and {"step", "velocity"} <= set(data["curve"][0])
+    gif, png, back = tmp_path / "c.gif", tmp_path / "c.png", tmp_path / "back.json"
+    result = cli(
+        "--agent-dir",
+        os.path.join(ROOT, "reference"),
+        "--steps",
+        "2500",
+        "--seed",
+        "4",
+        "--invert-reward",
+        "--json",
+        back,
+        "--gif",
+        gif,
+        "--gif-actions",
+        "5",
+        "--plot",
+        png,
+        module="environments.crawler",
+    )
+    assert result.returncode == 0, result.stderr
+    assert json.loads(back.read_text())["greedy_velocity"] < -1.0
+    assert gif.read_bytes()[:6] == b"GIF89a" and png.read_bytes()[:4] == b"\x89PNG"
