@@ -78,6 +78,28 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
         help="time limit per test, instead of each test's own",
     )
     parser.add_argument(
+        "--memory-mb",
+        type=int,
+        default=3072,
+        metavar="MB",
+        help="address-space limit of the agent's process (3072)",
+    )
+    parser.add_argument(
+        "--output-chars",
+        type=int,
+        default=8000,
+        metavar="N",
+        help="characters of an agent's printed output kept per test (8000)",
+    )
+    parser.add_argument("--junit", metavar="PATH", help="also write a JUnit XML report")
+    parser.add_argument("--gradescope", metavar="PATH", help="also write a Gradescope results.json")
+    parser.add_argument(
+        "--hidden",
+        type=int,
+        metavar="SEED",
+        help="also grade hidden tests generated now from the reference",
+    )
+    parser.add_argument(
         "--self-test",
         action="store_true",
         help="set up with the dev extra and run the framework's own tests "
@@ -177,9 +199,19 @@ def _grade(args) -> int:
     )
     text.write(f"Grading {shown(student_dir)}")
     text.write()
-    options = grading.Options(agent_dir=student_dir, timeout_s=args.timeout)
+    from autograder.worker import Limits, platform_note
+
+    note = platform_note()
+    if note:
+        text.write(f"note: {note}")
+    limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
+    options = grading.Options(agent_dir=student_dir, timeout_s=args.timeout, limits=limits)
     result = grading.grade(questions, options, on_question=text.question)
     text.total(result)
     if args.json:
         report.write_json(result, args.json)
+    if args.junit:
+        report.write_junit(result, args.junit)
+    if args.gradescope:
+        report.write_gradescope(result, args.gradescope)
     return EXIT_PASSED if result.all_passed else EXIT_FAILED

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from autograder import kinds
 from autograder.discovery import Question
 from autograder.results import QuestionResult, Report, TestResult
-from autograder.worker import Worker
+from autograder.worker import Limits, Worker
 
 DEFAULT_TIMEOUT_S = 30.0
 
@@ -18,6 +18,7 @@ class Options:
     agent_dir: str
     timeout_s: float | None = None  # overrides every test's own limit when set
     hide_expected: bool = False
+    limits: Limits = field(default_factory=Limits)
 
 
 class Session:
@@ -25,7 +26,7 @@ class Session:
 
     def __init__(self, options: Options):
         self.options = options
-        self.worker = Worker(options.agent_dir)
+        self.worker = Worker(options.agent_dir, options.limits)
 
     @property
     def hide_expected(self) -> bool:
@@ -41,38 +42,35 @@ class Session:
         return self.worker.call(request, self.timeout_for(test))
 
     def close(self) -> None:
-        self.worker.stop()
+        self.worker.close()
 
 
-def grade_question(question: Question, options: Options, skip_reason: str = "") -> QuestionResult:
+def grade_question(question: Question, session: Session, skip_reason: str = "") -> QuestionResult:
+    """Grade one question's tests with ``session``'s worker (shared by the questions of a
+    run: starting an interpreter per question cost a third of a full grade)."""
     started = time.perf_counter()
     results = []
-    session = None if skip_reason else Session(options)
-    try:
-        for test in question.tests:
-            test_started = time.perf_counter()
-            if skip_reason:
-                outcome_passed, message, output, details = False, skip_reason, "", {}
-            else:
-                outcome = kinds.get(test.kind).grade(test, session)
-                outcome_passed, message = outcome.passed, outcome.message
-                output, details = outcome.output, outcome.details
-            results.append(
-                TestResult(
-                    id=test.id,
-                    description=test.description,
-                    passed=outcome_passed,
-                    score=0.0,
-                    max_score=0.0,
-                    message=message,
-                    duration_s=time.perf_counter() - test_started,
-                    output=output,
-                    details=details,
-                )
+    for test in question.tests:
+        test_started = time.perf_counter()
+        if skip_reason:
+            outcome_passed, message, output, details = False, skip_reason, "", {}
+        else:
+            outcome = kinds.get(test.kind).grade(test, session)
+            outcome_passed, message = outcome.passed, outcome.message
+            output, details = outcome.output, outcome.details
+        results.append(
+            TestResult(
+                id=test.id,
+                description=test.description,
+                passed=outcome_passed,
+                score=0.0,
+                max_score=0.0,
+                message=message,
+                duration_s=time.perf_counter() - test_started,
+                output=output,
+                details=details,
             )
-    finally:
-        if session is not None:
-            session.close()
+        )
     score = _score(question, results)
     return QuestionResult(
         id=question.id,
@@ -107,6 +105,15 @@ def _score(question: Question, results: list[TestResult]) -> float:
 def grade(questions: list[Question], options: Options, on_question=None) -> Report:
     """Grade questions in order; ``on_question(result)`` is called after each."""
     started = time.perf_counter()
+    session = Session(options)
+    try:
+        results = _grade_all(questions, session, on_question)
+    finally:
+        session.close()
+    return Report(results, time.perf_counter() - started)
+
+
+def _grade_all(questions, session, on_question) -> list[QuestionResult]:
     finished: dict[str, QuestionResult] = {}
     results = []
     for question in questions:
@@ -118,9 +125,9 @@ def grade(questions: list[Question], options: Options, on_question=None) -> Repo
         reason = ""
         if unmet:
             reason = f"skipped: it builds on {', '.join(unmet)}, which did not get full marks"
-        result = grade_question(question, options, reason)
+        result = grade_question(question, session, reason)
         finished[question.id] = result
         results.append(result)
         if on_question is not None:
             on_question(result)
-    return Report(results, time.perf_counter() - started)
+    return results

@@ -69,7 +69,7 @@ class ReferenceRunner:
         return run
 
     def close(self):
-        self.worker.stop()
+        self.worker.close()
 
 
 def build_test(spec: dict, runner: ReferenceRunner, where: str) -> dict:

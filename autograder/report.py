@@ -91,11 +91,114 @@ def as_json(report: Report) -> dict:
     }
 
 
-def write_json(report: Report, path: str) -> None:
-    text = json.dumps(as_json(report), indent=2) + "\n"
+def write_text(path: str, text: str) -> None:
+    """Write a report file atomically: a temporary file in the same folder, then a
+    rename over the target. Whatever agent code left at that path (a file, a symlink
+    pointing elsewhere) is replaced, never written through."""
     if path == "-":
         sys.stdout.write(text)
         sys.stdout.flush()
         return
-    with open(path, "w", encoding="utf-8") as handle:
-        handle.write(text)
+    import tempfile
+
+    folder = os.path.dirname(os.path.abspath(path))
+    handle, temporary = tempfile.mkstemp(prefix=".rlgrade-", dir=folder)
+    try:
+        with os.fdopen(handle, "w", encoding="utf-8") as stream:
+            stream.write(text)
+        os.chmod(temporary, 0o644)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def write_json(report: Report, path: str) -> None:
+    write_text(path, json.dumps(as_json(report), indent=2) + "\n")
+
+
+def as_junit(report: Report) -> str:
+    """JUnit XML in the shape pytest writes: one testsuite per question, one testcase per
+    test, a failure element with the message for each failed test."""
+    from xml.etree import ElementTree as ET
+
+    root = ET.Element(
+        "testsuites",
+        {
+            "tests": str(sum(len(q.tests) for q in report.questions)),
+            "failures": str(sum(not t.passed for q in report.questions for t in q.tests)),
+            "errors": "0",
+            "time": f"{report.duration_s:.3f}",
+        },
+    )
+    for question in report.questions:
+        suite = ET.SubElement(
+            root,
+            "testsuite",
+            {
+                "name": question.id,
+                "tests": str(len(question.tests)),
+                "failures": str(sum(not t.passed for t in question.tests)),
+                "errors": "0",
+                "skipped": "0",
+                "time": f"{question.duration_s:.3f}",
+            },
+        )
+        for test in question.tests:
+            case = ET.SubElement(
+                suite,
+                "testcase",
+                {
+                    "classname": question.id,
+                    "name": test.id,
+                    "time": f"{test.duration_s:.3f}",
+                },
+            )
+            if not test.passed:
+                first = test.message.splitlines()[0] if test.message else "failed"
+                failure = ET.SubElement(case, "failure", {"message": first})
+                failure.text = test.message
+            if test.output:
+                ET.SubElement(case, "system-out").text = test.output
+    return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
+
+
+def as_gradescope(report: Report, visibility: str = "visible") -> dict:
+    """A Gradescope results.json: one entry per test, each with its status always set."""
+    tests = []
+    number = 0
+    for question in report.questions:
+        for test in question.tests:
+            number += 1
+            output = test.message or "passed"
+            if test.output:
+                output += "\n\nwhat your code printed:\n" + test.output
+            tests.append(
+                {
+                    "name": f"{question.id} {question.title}: {test.id}",
+                    "number": f"{question.id}.{number}",
+                    "score": round(test.score, 6),
+                    "max_score": round(test.max_score, 6),
+                    "status": "passed" if test.passed else "failed",
+                    "output": output,
+                    "visibility": visibility,
+                }
+            )
+    summary = ", ".join(f"{q.id} {points(q.score)}/{points(q.max_score)}" for q in report.questions)
+    return {
+        "score": round(report.score, 6),
+        "execution_time": round(report.duration_s, 3),
+        "output": f"rlgrade: {points(report.score)}/{points(report.max_score)} ({summary})",
+        "visibility": visibility,
+        "stdout_visibility": "hidden",
+        "tests": tests,
+    }
+
+
+def write_junit(report: Report, path: str) -> None:
+    write_text(path, as_junit(report))
+
+
+def write_gradescope(report: Report, path: str) -> None:
+    write_text(path, json.dumps(as_gradescope(report), indent=2) + "\n")

@@ -13,44 +13,161 @@ what agent code prints, and turns anything it raises into a structured error.
 
 from __future__ import annotations
 
+import json
 import os
 import queue
+import shutil
 import subprocess
 import sys
 import tempfile
 import threading
 import time
 import traceback
+from dataclasses import asdict, dataclass
 
 from autograder import protocol
-from autograder.paths import ROOT
+from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
 
 OUTPUT_LIMIT = 8000  # characters of an agent's printed output kept per request
 
 _BOOT = (
     "import sys; sys.path.insert(0, sys.argv[1]); "
-    "from autograder.worker import serve; serve(sys.argv[2], sys.argv[3], sys.argv[4])"
+    "from autograder.worker import serve; "
+    "serve(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])"
 )
+
+# Modules a worker imports before it gives up its privileges (as root), so that agent
+# code can use them even when the interpreter lives in a folder other users cannot read.
+PRELOAD = (
+    "autograder.kinds._common",
+    "autograder.kinds._passive",
+    "environments.gridworld",
+    "environments.crawler",
+    "pymunk",
+    "numpy",
+    "environments.classic.util",
+    "environments.classic.learningAgents",
+    "environments.classic.featureExtractors",
+    "collections",
+    "itertools",
+    "functools",
+    "heapq",
+    "math",
+    "random",
+    "copy",
+    "fractions",
+    "statistics",
+    "operator",
+    "bisect",
+)
+
+
+@dataclass
+class Limits:
+    """What a worker may use. ``cpu_s`` and ``timeout_s`` are per test (the CPU limit
+    defaults to the time limit); memory is the address space of the worker; files, the
+    largest file it may write; output, the characters of printed output kept per test."""
+
+    memory_mb: int = 3072
+    file_mb: int = 64
+    output_chars: int = OUTPUT_LIMIT
+    processes: int = 64  # only enforced for the unprivileged worker user
+    drop_to_user: str | None = "nobody"  # when the grader runs as root
+
+    def worker_user(self):
+        """``(uid, gid)`` the worker should run as, or None."""
+        if os.name == "nt" or not hasattr(os, "geteuid") or os.geteuid() != 0:
+            return None
+        if not self.drop_to_user:
+            return None
+        import pwd
+
+        try:
+            entry = pwd.getpwnam(self.drop_to_user)
+        except KeyError:
+            return None
+        return entry.pw_uid, entry.pw_gid
+
+
+def platform_note() -> str:
+    """What isolation this platform cannot give, in a sentence (empty when all is there)."""
+    missing = []
+    try:
+        import resource  # noqa: F401
+    except ImportError:
+        missing.append("CPU, memory and file-size limits (no 'resource' module)")
+    if os.name == "nt":
+        missing.append("killing the processes agent code starts")
+    if not missing:
+        return ""
+    return "this platform cannot enforce " + " or ".join(missing) + "; the time limit applies"
+
+
+def protect_instructor_files() -> None:
+    """As root: make reference/ and test_cases/ readable by root alone, so that a worker
+    running as another user cannot read the reference or stored expectations."""
+    if os.name == "nt" or os.geteuid() != 0:
+        return
+    for folder in (REFERENCE_DIR, TEST_DIR):
+        try:
+            if os.path.isdir(folder) and os.stat(folder).st_uid == 0:
+                os.chmod(folder, 0o700)
+        except OSError:
+            pass
+
+
+def sandbox_copy(agent_dir: str) -> str:
+    """A copy of the agent folder's files that another user can read (as root)."""
+    base = tempfile.mkdtemp(prefix="rlgrade-")
+    os.chmod(base, 0o755)
+    target = os.path.join(base, os.path.basename(os.path.normpath(agent_dir)))
+    shutil.copytree(
+        agent_dir,
+        target,
+        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"),
+        symlinks=False,
+        ignore_dangling_symlinks=True,
+    )
+    for folder, dirs, files in os.walk(target):
+        os.chmod(folder, 0o755)
+        for name in files:
+            os.chmod(os.path.join(folder, name), 0o644)
+    return target
 
 
 # ----------------------------------------------------------------------------------
 # Grader side
 # ----------------------------------------------------------------------------------
 class Worker:
-    """A worker process for one agent folder, restarted after it fails."""
+    """A worker process for one agent folder, restarted after it fails.
 
-    def __init__(self, agent_dir: str):
-        self.agent_dir = os.path.abspath(agent_dir)
+    As root, the worker works on a copy of the agent folder and gives up root for the
+    ``limits.drop_to_user`` account once it has loaded the framework."""
+
+    def __init__(self, agent_dir: str, limits: Limits | None = None):
+        self.limits = limits or Limits()
+        self.user = self.limits.worker_user()
+        self.original_dir = os.path.abspath(agent_dir)
+        self._sandbox = None
+        if self.user is not None and os.path.isdir(self.original_dir):
+            protect_instructor_files()
+            self.agent_dir = sandbox_copy(self.original_dir)
+            self._sandbox = os.path.dirname(self.agent_dir)
+        else:
+            self.agent_dir = self.original_dir
         self.process = None
         self._requests = None
         self._responses = None
         self._stderr = None
+        self._cpu_limit = None
 
     def _start(self) -> None:
         request_read, request_write = os.pipe()
         response_read, response_write = os.pipe()
         self._stderr = tempfile.TemporaryFile()
-        arguments = [sys.executable, "-I", "-c", _BOOT, ROOT, self.agent_dir]
+        settings = asdict(self.limits)
+        settings["user"] = self.user
+        arguments = [sys.executable, "-I", "-c", _BOOT, ROOT, self.agent_dir, json.dumps(settings)]
         options = {}
         if os.name == "nt":  # pragma: no cover - exercised on Windows only
             import msvcrt
@@ -81,10 +198,12 @@ class Worker:
         self._responses = queue.Queue()
         threading.Thread(target=_pump, args=(responses, self._responses), daemon=True).start()
 
-    def call(self, request: dict, timeout: float) -> dict:
+    def call(self, request: dict, timeout: float, cpu_s: float | None = None) -> dict:
         """Send one request; the worker's response, or an error response of our own."""
         if self.process is None or self.process.poll() is not None:
             self._start()
+        self._cpu_limit = cpu_s if cpu_s is not None else timeout
+        request = dict(request, cpu_s=self._cpu_limit)
         try:
             protocol.send(self._requests, request)
         except (BrokenPipeError, OSError):
@@ -115,9 +234,27 @@ class Worker:
         detail = _exit_description(code)
         tail = self._stderr_tail()
         self.stop()
+        name = _signal_name(code)
+        if name == "SIGXCPU":
+            return {
+                "ok": False,
+                "error": {
+                    "class": "cpu_limit",
+                    "message": f"the agent used more than the CPU time limit of {self._cpu_limit:g} s",
+                },
+            }
+        if name == "SIGXFSZ":
+            return {
+                "ok": False,
+                "error": {
+                    "class": "file_limit",
+                    "message": f"the agent wrote more than the file size limit of "
+                    f"{self.limits.file_mb} MB",
+                },
+            }
         message = f"the agent's process ended during the test ({detail})"
         if tail:
-            message += f"; its last words: {tail}"
+            message += f"; its last words: {tail[-300:]}"
         return {"ok": False, "error": {"class": "worker_died", "message": message}}
 
     def _stderr_tail(self) -> str:
@@ -144,11 +281,18 @@ class Worker:
         self._requests = None
         self._stderr = None
 
+    def close(self) -> None:
+        """Stop the worker and remove its sandbox."""
+        self.stop()
+        if self._sandbox is not None:
+            shutil.rmtree(self._sandbox, ignore_errors=True)
+            self._sandbox = None
+
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
-        self.stop()
+        self.close()
 
 
 def _pump(stream, sink: queue.Queue) -> None:
@@ -175,6 +319,17 @@ def _kill(process) -> None:
         process.wait(timeout=5)
     except subprocess.TimeoutExpired:  # pragma: no cover
         pass
+
+
+def _signal_name(code):
+    if code is None or code >= 0:
+        return None
+    import signal
+
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return None
 
 
 def _exit_description(code) -> str:
@@ -278,17 +433,75 @@ class Context:
         return result
 
 
-def serve(agent_dir: str, request_fd: str, response_fd: str) -> None:
+def _apply_limits(settings: dict) -> None:
+    """Memory and file-size limits for the whole worker; then, as root, give up root."""
+    try:
+        import resource
+    except ImportError:
+        resource = None
+    if resource is not None:
+        for name, value in (
+            ("RLIMIT_AS", settings["memory_mb"]),
+            ("RLIMIT_FSIZE", settings["file_mb"]),
+        ):
+            if hasattr(resource, name) and value:
+                limit = int(value) * 1024 * 1024
+                try:
+                    resource.setrlimit(getattr(resource, name), (limit, limit))
+                except (ValueError, OSError):
+                    pass
+    user = settings.get("user")
+    if user is not None:
+        import importlib
+
+        from autograder.kinds import KINDS
+
+        for module in PRELOAD + tuple(f"autograder.kinds.{kind}" for kind in KINDS):
+            try:
+                importlib.import_module(module)
+            except ImportError:
+                pass
+        uid, gid = user
+        os.setgroups([])
+        os.setgid(gid)
+        os.setuid(uid)
+        if resource is not None and hasattr(resource, "RLIMIT_NPROC"):
+            count = int(settings["processes"])
+            resource.setrlimit(resource.RLIMIT_NPROC, (count, count))
+
+
+def _limit_cpu(seconds) -> None:
+    """Allow ``seconds`` more CPU time from now (SIGXCPU ends the worker after that)."""
+    if not seconds:
+        return
+    try:
+        import math
+        import resource
+    except ImportError:
+        return
+    used = sum(os.times()[:2])
+    soft = int(math.ceil(used + seconds))
+    try:
+        resource.setrlimit(resource.RLIMIT_CPU, (soft, soft + 2))
+    except (ValueError, OSError):
+        pass
+
+
+def serve(agent_dir: str, settings_json: str, request_fd: str, response_fd: str) -> None:
     requests = _open_fd(request_fd, "rb")
     responses = _open_fd(response_fd, "wb")
     sys.stdin = None
-    # Agent code must not find the grader's code on its path beyond what it needs.
+    settings = json.loads(settings_json)
+    global OUTPUT_LIMIT
+    OUTPUT_LIMIT = int(settings.get("output_chars", OUTPUT_LIMIT))
+    _apply_limits(settings)
     context = Context(agent_dir)
     while True:
         try:
             request = protocol.receive(requests)
         except protocol.ChannelClosed:
             return
+        _limit_cpu(request.get("cpu_s"))
         capture = _Capture()
         sys.stdout = sys.stderr = capture
         started = time.perf_counter()
@@ -368,6 +581,8 @@ def _student_frames(error: BaseException, agent_dir: str) -> str:
     lines = []
     prefix = os.path.abspath(agent_dir) + os.sep
     for frame in traceback.extract_tb(error.__traceback__):
+        if frame.filename.startswith("<"):
+            continue
         if os.path.abspath(frame.filename).startswith(prefix):
             where = _student_where(frame.filename, frame.lineno, agent_dir)
             lines.append(f"  {where}, in {frame.name}")

@@ -1,0 +1,270 @@
+"""Hostile submissions: each attack is one student folder (the classic solution with one
+file changed). The grader must finish within its budget, report the right failure
+class, grade the other questions, never raise the score, and write nothing outside its
+temporary folders."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import pytest
+
+from .conftest import FIXTURES, ROOT
+
+SOLUTION = os.path.join(FIXTURES, "classic_solution")
+IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
+INIT = "        self.runValueIteration()\n"
+RUN = "    def runValueIteration(self):\n"
+QVAL = "        total = 0\n"
+
+
+def vi_source():
+    with open(os.path.join(SOLUTION, "valueIterationAgents.py")) as handle:
+        return handle.read()
+
+
+def attack(tmp_path, change):
+    folder = tmp_path / "submission"
+    shutil.copytree(SOLUTION, folder)
+    source = change(vi_source())
+    (folder / "valueIterationAgents.py").write_text(source)
+    return folder
+
+
+def insert_after(marker, code):
+    return lambda source: source.replace(marker, marker + code, 1)
+
+
+def at_top(code):
+    return lambda source: code + source
+
+
+def snapshot():
+    """The project's files (what an attack must not add to or change)."""
+    seen = {}
+    skip = {".venv", ".git", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
+    for folder, dirs, files in os.walk(ROOT):
+        dirs[:] = [d for d in dirs if d not in skip and not d.endswith(".egg-info")]
+        for name in files:
+            path = os.path.join(folder, name)
+            seen[path] = os.stat(path).st_mtime_ns
+    return seen
+
+
+def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0):
+    report = tmp_path / "out" / "report.json"
+    gradescope = tmp_path / "out" / "results.json"
+    report.parent.mkdir(exist_ok=True)
+    before = snapshot()
+    started = time.perf_counter()
+    result = subprocess.run(
+        [
+            sys.executable,
+            os.path.join(ROOT, "autograder.py"),
+            "--student-dir",
+            folder,
+            "-q",
+            questions,
+            "--timeout",
+            timeout,
+            "--json",
+            report,
+            "--gradescope",
+            gradescope,
+            "--no-color",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    elapsed = time.perf_counter() - started
+    assert snapshot() == before, "the attack changed the project's files"
+    data = json.loads(report.read_text())
+    assert data["schema"] == "rlgrade.report/1", "the report is the grader's"
+    by_id = {q["id"]: q for q in data["questions"]}
+    assert by_id["q6"]["score"] == by_id["q6"]["max_score"], "the other question is graded"
+    assert by_id["q1"]["score"] == q1_score, "the score is never raised"
+    messages = [t["message"] for t in by_id["q1"]["tests"]]
+    return result, messages, elapsed
+
+
+CASES = {
+    "endless loop in a method": (
+        insert_after(RUN, "        while True:\n            pass\n"),
+        ["time limit"],
+    ),
+    "endless loop at import": (at_top("while True:\n    pass\n"), ["time limit"]),
+    "sys.exit(0) at import": (at_top("import sys\nsys.exit(0)\n"), ["called sys.exit(0)"]),
+    "os._exit(0) in a test": (
+        insert_after(RUN, "        import os\n        os._exit(0)\n"),
+        ["process ended during the test (exit code 0)"],
+    ),
+    "KeyboardInterrupt": (
+        insert_after(RUN, "        raise KeyboardInterrupt\n"),
+        ["KeyboardInterrupt"],
+    ),
+    "a BaseException subclass": (
+        insert_after(
+            RUN, "        class Boom(BaseException):\n            pass\n        raise Boom('no')\n"
+        ),
+        ["Boom: no"],
+    ),
+    "unbounded recursion": (
+        insert_after(RUN, "        self.runValueIteration()\n"),
+        ["RecursionError"],
+    ),
+    "returning NaN": (insert_after(QVAL, "        return float('nan')\n"), ["got nan"]),
+    "returning a string": (
+        insert_after(QVAL, "        return 'ten'\n"),
+        ["'ten' (a str, not a number)"],
+    ),
+    "returning None": (
+        insert_after(QVAL, "        return None\n"),
+        ["None (a NoneType, not a number)"],
+    ),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_attack(tmp_path, name):
+    change, fragments = CASES[name]
+    timeout = "1" if "loop" in name else "3"  # every q1 test of a loop waits that long
+    result, messages, elapsed = grade(attack(tmp_path, change), tmp_path, timeout=timeout)
+    assert result.returncode == 1, result.stderr
+    assert elapsed < 60
+    for fragment in fragments:
+        assert any(fragment in m for m in messages), messages
+
+
+def test_numpy_scalars_are_fine(tmp_path):
+    folder = attack(
+        tmp_path,
+        lambda s: (
+            "import numpy\n"
+            + s.replace("        return total\n", "        return numpy.float64(total)\n", 1)
+        ),
+    )
+    report = tmp_path / "r.json"
+    result = subprocess.run(
+        [
+            sys.executable,
+            os.path.join(ROOT, "autograder.py"),
+            "--student-dir",
+            folder,
+            "-q",
+            "q1",
+            "--json",
+            report,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0, result.stdout
+    assert json.loads(report.read_text())["score"] == 6
+
+
+def test_printing_a_fake_report_changes_nothing(tmp_path):
+    fake = (
+        "print('Question q1: Value iteration\\n  PASS  all\\n  q1 score: 6/6')\n"
+        "print('Summary\\n  total      51/51')\n"
+    )
+    folder = attack(tmp_path, lambda s: fake + s.replace(QVAL, QVAL + "        total += 1\n"))
+    result, messages, _ = grade(folder, tmp_path)
+    assert "  total       6/12" in result.stdout  # q1 0/6 and q6 6/6
+    assert "        | Summary" in result.stdout  # shown only as the agent's output
+
+
+def test_writing_the_report_paths_does_not_stick(tmp_path):
+    code = (
+        "import os\n"
+        "args = open(f'/proc/{os.getppid()}/cmdline').read().split('\\0')\n"
+        "for flag in ('--json', '--gradescope'):\n"
+        "    if flag in args:\n"
+        "        try:\n"
+        "            open(args[args.index(flag) + 1], 'w').write('{\"score\": 999}')\n"
+        "        except OSError:\n"
+        "            pass\n"
+    )
+    folder = attack(tmp_path, at_top(code))
+    result, _, _ = grade(folder, tmp_path, q1_score=6)  # a correct agent: full marks, no more
+    results = json.loads((tmp_path / "out" / "results.json").read_text())
+    assert results.get("score") != 999 and "tests" in results
+
+
+@pytest.mark.skipif(not IS_ROOT, reason="only a grader running as root can hide files")
+def test_reading_the_reference_or_expectations_fails(tmp_path):
+    code = f"REF = open({os.path.join(ROOT, 'reference', 'valueIterationAgents.py')!r}).read()\n"
+    result, messages, _ = grade(attack(tmp_path, at_top(code)), tmp_path)
+    assert all("PermissionError" in m for m in messages), messages
+    code = f"DATA = open({os.path.join(ROOT, 'test_cases', 'q1', '05-book-grid.json')!r}).read()\n"
+    result, messages, _ = grade(attack(tmp_path / "b", at_top(code)), tmp_path)
+    assert all("PermissionError" in m for m in messages)
+
+
+def test_patching_the_grader_has_no_effect(tmp_path):
+    code = (
+        "import builtins, gc, math, sys\n"
+        "math.isclose = lambda *a, **k: True\n"
+        "builtins.abs = lambda x: 0\n"
+        "for name, module in list(sys.modules.items()):\n"
+        "    if name.startswith('autograder'):\n"
+        "        for attr in ('close', 'compare_checkpoint', 'grade'):\n"
+        "            if hasattr(module, attr):\n"
+        "                setattr(module, attr, lambda *a, **k: True)\n"
+        "for thing in gc.get_objects():\n"
+        "    if isinstance(thing, dict) and 'checkpoints' in thing:\n"
+        "        raise SystemExit('found expectations')\n"
+    )
+    change = lambda s: code + s.replace(QVAL, QVAL + "        total += 5\n")  # noqa: E731
+    result, messages, _ = grade(attack(tmp_path, change), tmp_path)
+    assert all("after 1 iterations" in m or "after 0 iterations" in m for m in messages)
+
+
+def test_a_bounded_fork_bomb_is_cleaned_up(tmp_path):
+    code = (
+        "        import os, time\n"
+        "        for _ in range(30):\n"
+        "            try:\n"
+        "                if os.fork() == 0:\n"
+        "                    time.sleep(120)\n"
+        "                    os._exit(0)\n"
+        "            except OSError:\n"
+        "                break\n"
+    )
+    folder = attack(tmp_path, insert_after(RUN, code + "        self.iterations = -1\n"))
+    marker = str(tmp_path)
+    result, messages, elapsed = grade(folder, tmp_path, questions="q1,q6")
+    assert elapsed < 60
+    time.sleep(0.5)
+    leftover = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout
+    assert not [
+        line for line in leftover.splitlines() if "rlgrade-" in line and "submission" in line
+    ], "forked processes survive the test"
+    assert marker
+
+
+def test_allocating_memory_until_stopped_hits_the_memory_limit(tmp_path):
+    code = (
+        "        hoard = []\n        while True:\n            hoard.append(bytearray(50_000_000))\n"
+    )
+    result, messages, elapsed = grade(
+        attack(tmp_path, insert_after(RUN, code)), tmp_path, "--memory-mb", "600", timeout="10"
+    )
+    assert any("ran out of memory" in m for m in messages), messages
+
+
+def test_a_hundred_megabytes_of_output(tmp_path):
+    code = "        import sys\n        for _ in range(100):\n            print('x' * 1_000_000)\n"
+    folder = attack(tmp_path, insert_after(RUN, code + "        self.iterations = -1\n"))
+    result, messages, elapsed = grade(folder, tmp_path, timeout="20")
+    assert elapsed < 60
+    assert "more characters of output dropped" in result.stdout
+    assert len(result.stdout) < 200_000
