@@ -14,7 +14,7 @@ from autograder.paths import ROOT, STUDENT_DIR, TEST_DIR, shown
 
 EXIT_PASSED, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
 
-INSTRUCTOR_COMMANDS = ("generate", "verify")
+INSTRUCTOR_COMMANDS = ("generate", "verify", "gradescope")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -148,7 +148,39 @@ def _main(argv: list[str] | None) -> int:
         return _grade(args)
     except GraderError as error:
         print(f"rlgrade: {error.describe()}", file=sys.stderr)
+        if getattr(args, "gradescope", None):
+            _gradescope_error(args.gradescope, error.describe())
         return EXIT_ERROR
+
+
+def _gradescope_error(path: str, reason: str) -> None:
+    """Gradescope shows results.json even when grading could not run: say why there."""
+    import json
+
+    from autograder.report import write_text
+
+    results = {
+        "score": 0.0,
+        "execution_time": 0.0,
+        "tests": [],
+        "output": f"The autograder could not grade this submission: {reason}",
+    }
+    write_text(path, json.dumps(results, indent=2) + "\n")
+
+
+def find_agent_folder(path: str) -> str:
+    """The folder that holds the agent files: ``path`` itself, or its only subfolder
+    with Python files in it (an upload that was zipped with its folder)."""
+    if any(name.endswith(".py") for name in os.listdir(path)):
+        return path
+    inner = [
+        os.path.join(path, name)
+        for name in sorted(os.listdir(path))
+        if os.path.isdir(os.path.join(path, name))
+        and not name.startswith((".", "__"))
+        and any(n.endswith(".py") for n in os.listdir(os.path.join(path, name)))
+    ]
+    return inner[0] if len(inner) == 1 else path
 
 
 def _peek_test_dir(argv):
@@ -188,10 +220,16 @@ def _grade(args) -> int:
     student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
+    student_dir = find_agent_folder(student_dir)
     if args.test:
         questions = [discovery.single_test(args.test)]
     else:
         questions = discovery.discover(args.test_dir or TEST_DIR, _selected(args))
+    if args.hidden is not None:
+        from autograder import hidden
+        from autograder.paths import REFERENCE_DIR
+
+        hidden.hidden_tests(questions, args.hidden, REFERENCE_DIR)
     to_stdout = args.json == "-"
     text = report.TextReport(
         stream=sys.stderr if to_stdout else sys.stdout,

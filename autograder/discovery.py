@@ -28,9 +28,12 @@ class TestCase:
     data: dict
     points: float = 1.0
     timeout_s: float | None = None
+    hidden: bool = False  # made at grading time; its messages never show expected values
 
     @property
     def description(self) -> str:
+        if self.hidden:
+            return "a hidden test made now from the reference"
         return self.data.get("description", "")
 
 

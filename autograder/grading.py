@@ -27,10 +27,11 @@ class Session:
     def __init__(self, options: Options):
         self.options = options
         self.worker = Worker(options.agent_dir, options.limits)
+        self.current = None
 
     @property
     def hide_expected(self) -> bool:
-        return self.options.hide_expected
+        return self.options.hide_expected or getattr(self.current, "hidden", False)
 
     def timeout_for(self, test) -> float:
         if self.options.timeout_s is not None:
@@ -38,6 +39,7 @@ class Session:
         return float(test.timeout_s or DEFAULT_TIMEOUT_S)
 
     def run(self, test, payload: dict) -> dict:
+        self.current = test
         request = {"kind": test.kind, "payload": payload}
         return self.worker.call(request, self.timeout_for(test))
 

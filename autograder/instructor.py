@@ -33,6 +33,8 @@ def main(argv: list[str]) -> int:
     gen.add_argument("--spec-dir", default=SPEC_DIR)
     gen.add_argument("--test-dir", default=TEST_DIR)
     gen.add_argument("--reference-dir", default=REFERENCE_DIR)
+    pack = commands.add_parser("gradescope", help="write the Gradescope autograder package")
+    pack.add_argument("zip", metavar="OUT.zip")
     ver = commands.add_parser("verify", help="check every test case against schema and reference")
     ver.add_argument("questions", nargs="*", metavar="QUESTION")
     ver.add_argument("--test-dir", default=TEST_DIR)
@@ -41,6 +43,8 @@ def main(argv: list[str]) -> int:
     try:
         if args.command == "generate":
             return generate_command(args)
+        if args.command == "gradescope":
+            return gradescope_command(args)
         return verify_command(args)
     except GraderError as error:
         print(f"rlgrade: {error.describe()}", file=sys.stderr)
@@ -82,7 +86,10 @@ def build_test(spec: dict, runner: ReferenceRunner, where: str) -> dict:
         raise GraderError(f"unknown kind {data.get('kind')!r}", where, "kind") from None
     data = kind.skeleton(kind.from_spec(data))
     runner.where = where
-    data = kind.generate(data, runner(data["kind"]))
+    try:
+        data = kind.generate(data, runner(data["kind"]))
+    except ValueError as error:
+        raise GraderError(str(error), where) from None
     schema.validate(data, "test", where)
     schema.validate(data, data["kind"], where)
     return data
@@ -159,6 +166,53 @@ def _write(path: str, text: str, force: bool) -> str:
     return status
 
 
+# -- the Gradescope package -------------------------------------------------------------
+PACKAGE_FOLDERS = ("autograder", "environments", "reference", "test_cases")
+PACKAGE_FILES = ("autograder.py", "pyproject.toml", "README.md")
+
+
+def pinned_requirements() -> str:
+    """The runtime dependencies at the versions installed here."""
+    from importlib import metadata
+
+    lines = []
+    for name in ("numpy", "pymunk", "matplotlib"):
+        try:
+            lines.append(f"{name}=={metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            lines.append(name)
+    return "\n".join(lines) + "\n"
+
+
+def gradescope_command(args) -> int:
+    import zipfile
+
+    from autograder.paths import ROOT
+
+    templates = os.path.join(os.path.dirname(os.path.abspath(__file__)), "templates")
+    count = 0
+    with zipfile.ZipFile(args.zip, "w", zipfile.ZIP_DEFLATED) as archive:
+        for name in ("setup.sh", "run_autograder"):
+            info = zipfile.ZipInfo(name)
+            info.external_attr = 0o755 << 16
+            with open(os.path.join(templates, name), encoding="utf-8") as handle:
+                archive.writestr(info, handle.read())
+        archive.writestr("requirements.txt", pinned_requirements())
+        for name in PACKAGE_FILES:
+            archive.write(os.path.join(ROOT, name), name)
+        for folder in PACKAGE_FOLDERS:
+            for base, dirs, files in os.walk(os.path.join(ROOT, folder)):
+                dirs[:] = sorted(d for d in dirs if d not in ("__pycache__", "specs"))
+                for name in sorted(files):
+                    if name.endswith(".pyc"):
+                        continue
+                    path = os.path.join(base, name)
+                    archive.write(path, os.path.relpath(path, ROOT))
+                    count += 1
+    print(f"wrote {args.zip}: setup.sh, run_autograder, requirements.txt and {count} files")
+    return 0
+
+
 # -- verify ------------------------------------------------------------------------
 def verify_command(args) -> int:
     questions = discovery.discover(args.test_dir, args.questions or None)
@@ -185,7 +239,10 @@ def verify_test(test, runner: ReferenceRunner) -> None:
     kind = kinds.get(test.kind)
     where = shown(test.path)
     runner.where = where
-    derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
+    try:
+        derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
+    except ValueError as error:
+        raise GraderError(str(error), where) from None
     difference = _difference(test.data, derived, compare.tolerance_of(test.data), "")
     if difference:
         field, message = difference

@@ -128,7 +128,7 @@ def sandbox_copy(agent_dir: str) -> str:
         symlinks=False,
         ignore_dangling_symlinks=True,
     )
-    for folder, dirs, files in os.walk(target):
+    for folder, _dirs, files in os.walk(target):
         os.chmod(folder, 0o755)
         for name in files:
             os.chmod(os.path.join(folder, name), 0o644)
@@ -240,7 +240,8 @@ class Worker:
                 "ok": False,
                 "error": {
                     "class": "cpu_limit",
-                    "message": f"the agent used more than the CPU time limit of {self._cpu_limit:g} s",
+                    "message": "the agent used more than the CPU time limit of "
+                    f"{self._cpu_limit:g} s",
                 },
             }
         if name == "SIGXFSZ":
