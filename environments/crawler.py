@@ -157,6 +157,7 @@ class CrawlingRobot:
         )
         self.space, self.body, self.arm, self.hand = space, body, arm, hand
         self._motors = (shoulder_motor, elbow_motor)
+        self._fast = False  # the C handles change with every rebuild
 
     @staticmethod
     def _limb(pymunk, origin, angle, length, mass):
@@ -171,6 +172,9 @@ class CrawlingRobot:
 
     def _drive(self, substeps: int) -> None:
         """Run the P-controllers and the physics for ``substeps`` steps of DT."""
+        fast = _fast_calls(self)
+        if fast is not None:
+            return self._drive_fast(substeps, *fast)
         arm_target = self.arm_angles[self.state[0]]
         hand_target = self.hand_angles[self.state[1]]
         body, arm, hand = self.body, self.arm, self.hand
@@ -185,6 +189,21 @@ class CrawlingRobot:
             error = gain * (hand_target - (hand.angle - arm_angle))
             elbow.rate = -(top if error > top else -top if error < -top else error)
             step(DT)
+
+    def _drive_fast(self, substeps, angle, set_rate, step, handles) -> None:
+        """The same loop through Chipmunk's C functions, without pymunk's Python layer
+        around each call (three times fewer microseconds per substep; same numbers)."""
+        body, arm, hand, shoulder, elbow, space = handles
+        arm_target = self.arm_angles[self.state[0]]
+        hand_target = self.hand_angles[self.state[1]]
+        gain, top = GAIN, MAX_RATE
+        for _ in range(substeps):
+            arm_angle = angle(arm)
+            error = gain * (arm_target - (arm_angle - angle(body)))
+            set_rate(shoulder, -(top if error > top else -top if error < -top else error))
+            error = gain * (hand_target - (angle(hand) - arm_angle))
+            set_rate(elbow, -(top if error > top else -top if error < -top else error))
+            step(space, DT)
 
     def command(self, state, frames: int = 0, on_frame=None) -> float:
         """Drive to ``state``'s bucket angles for one action; the body's displacement.
@@ -232,6 +251,30 @@ class CrawlingRobot:
 
     def speeds(self):
         return (abs(self.body.velocity), abs(self.body.angular_velocity))
+
+
+def _fast_calls(robot):
+    """Chipmunk's C entry points and the robot's handles, where this pymunk has them
+    (it keeps them in private attributes); None to use the public API instead."""
+    cached = getattr(robot, "_fast", False)
+    if cached is not False:
+        return cached
+    try:
+        from pymunk._chipmunk_cffi import lib
+
+        shoulder, elbow = robot._motors
+        handles = (
+            robot.body._body,
+            robot.arm._body,
+            robot.hand._body,
+            shoulder._constraint,
+            elbow._constraint,
+            robot.space._space,
+        )
+        robot._fast = (lib.cpBodyGetAngle, lib.cpSimpleMotorSetRate, lib.cpSpaceStep, handles)
+    except (ImportError, AttributeError):
+        robot._fast = None
+    return robot._fast
 
 
 class CrawlingRobotEnvironment:

@@ -182,3 +182,24 @@ def test_runner_json_is_reproducible_and_the_pictures_are_written(cli, tmp_path)
     assert result.returncode == 0, result.stderr
     assert json.loads(back.read_text())["greedy_velocity"] < -1.0
     assert gif.read_bytes()[:6] == b"GIF89a" and png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_fast_path_gives_the_same_numbers_as_pymunks_public_api(monkeypatch):
+    import random
+
+    import environments.crawler as crawler
+
+    def run():
+        env = crawler.CrawlingRobotEnvironment()
+        rng = random.Random(2)
+        out = []
+        for _ in range(120):
+            _, reward = env.doAction(rng.choice(env.getPossibleActions(env.getCurrentState())))
+            out.append((reward, env.crawlingRobot.x, env.crawlingRobot.tilt))
+        return out, env.crawlingRobot._fast is not None
+
+    fast, used_fast = run()
+    monkeypatch.setattr(crawler, "_fast_calls", lambda robot: None)
+    slow, _ = run()
+    assert used_fast, "this pymunk offers the C entry points"
+    assert fast == slow
