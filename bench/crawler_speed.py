@@ -29,7 +29,7 @@ if __name__ == "__main__":
     median, best = time_command(
         [sys.executable, "autograder.py", "-t", test, "--student-dir", "reference"], repeat=3
     )
-    report("grading one crawler_live test (4000 actions), wall", median, best)
+    report("grading one crawler_live test (6000 actions), wall", median, best)
 
     from environments import render
 
