@@ -14,7 +14,7 @@ from autograder.paths import ROOT, STUDENT_DIR, TEST_DIR, shown
 
 EXIT_PASSED, EXIT_FAILED, EXIT_ERROR = 0, 1, 2
 
-INSTRUCTOR_COMMANDS = ("generate", "verify", "gradescope")
+INSTRUCTOR_COMMANDS = ("generate", "verify", "gradescope", "handout", "batch")
 
 
 class _Parser(argparse.ArgumentParser):

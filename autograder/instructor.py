@@ -35,6 +35,14 @@ def main(argv: list[str]) -> int:
     gen.add_argument("--reference-dir", default=REFERENCE_DIR)
     pack = commands.add_parser("gradescope", help="write the Gradescope autograder package")
     pack.add_argument("zip", metavar="OUT.zip")
+    out = commands.add_parser("handout", help="write and check the student distribution")
+    out.add_argument("dir", metavar="DIR")
+    many = commands.add_parser("batch", help="grade a folder of submissions into a CSV")
+    many.add_argument("submissions", metavar="SUBMISSIONS_DIR")
+    many.add_argument("--csv", required=True, metavar="PATH", help="the gradebook to write")
+    many.add_argument("-j", "--jobs", type=int, default=1, help="submissions at once (1)")
+    many.add_argument("-q", "--question", action="append", help="grade only these questions")
+    many.add_argument("--timeout", type=float, default=900, help="seconds per submission")
     ver = commands.add_parser("verify", help="check every test case against schema and reference")
     ver.add_argument("questions", nargs="*", metavar="QUESTION")
     ver.add_argument("--test-dir", default=TEST_DIR)
@@ -45,6 +53,15 @@ def main(argv: list[str]) -> int:
             return generate_command(args)
         if args.command == "gradescope":
             return gradescope_command(args)
+        if args.command == "handout":
+            from autograder import tools
+
+            return tools.handout(args.dir)
+        if args.command == "batch":
+            from autograder import tools
+
+            questions = [q for v in args.question or [] for q in v.split(",") if q] or None
+            return tools.batch(args.submissions, args.csv, args.jobs, questions, args.timeout)
         return verify_command(args)
     except GraderError as error:
         print(f"rlgrade: {error.describe()}", file=sys.stderr)

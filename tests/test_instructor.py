@@ -51,3 +51,61 @@ def test_verify_names_the_file_and_field_of_a_wrong_expectation(cli, tmp_path):
     assert result.returncode == 2
     assert "04-discount-grid.json: field checkpoints[2].qvalues[5]" in result.stderr
     assert "the reference computes" in result.stderr
+
+
+def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
+    target = tmp_path / "handout"
+    result = cli("handout", target, module="autograder")
+    assert result.returncode == 0, result.stderr
+    assert "its stubs score 0 of 51" in result.stdout
+    assert "a copy solved with the reference gets full marks (51)" in result.stdout
+    names = set(os.listdir(target))
+    assert {
+        "autograder.py",
+        "autograder",
+        "environments",
+        "student",
+        "test_cases",
+        "README.md",
+        "pyproject.toml",
+    } <= names
+    assert not names & {"reference", "tests", "bench", ".ci", "docs"}
+    assert not os.path.exists(target / "test_cases" / "specs")
+    assert "python autograder.py" in (target / "README.md").read_text()
+    again = cli("handout", target, module="autograder")
+    assert again.returncode == 2 and "not empty" in again.stderr
+
+
+def test_batch_grades_every_submission_and_resumes(cli, tmp_path):
+    import csv
+    import zipfile
+
+    subs = tmp_path / "subs"
+    fixtures = os.path.join(ROOT, "tests", "fixtures")
+    for name, source in (("alice", "classic_solution"), ("bob", "vi_in_place")):
+        shutil.copytree(os.path.join(fixtures, source), subs / name)
+    shutil.copytree(os.path.join(ROOT, "student"), subs / "carol")
+    (subs / "dave").mkdir()
+    (subs / "dave" / "valueIterationAgents.py").write_text("import sys\nsys.exit(0)\n")
+    (subs / "empty").mkdir()
+    with zipfile.ZipFile(subs / "erin.zip", "w") as archive:
+        for name in ("valueIterationAgents.py", "qlearningAgents.py"):
+            archive.write(os.path.join(ROOT, "reference", name), f"erin/{name}")
+    (subs / "frank.zip").write_text("not a zip")
+    gradebook = tmp_path / "grades.csv"
+    result = cli("batch", subs, "--csv", gradebook, "-j", "2", "-q", "q1,q6", module="autograder")
+    assert result.returncode == 0, result.stderr
+    with open(gradebook, newline="") as handle:
+        rows = {row["submission"]: row for row in csv.DictReader(handle)}
+    assert set(rows) == {"alice", "bob", "carol", "dave", "empty", "erin", "frank"}
+    assert rows["alice"]["total"] == rows["erin"]["total"] == "12"
+    assert rows["alice"]["q1"] == "6" and rows["alice"]["status"] == "graded"
+    assert float(rows["bob"]["q1"]) < 6 and rows["bob"]["q6"] == "0"
+    assert rows["carol"]["total"] == rows["dave"]["total"] == "0"
+    assert rows["empty"]["status"].startswith("error: no agent files")
+    assert rows["frank"]["status"] == "error: not a valid zip file"
+    # Interrupted or not, a second run grades only what is missing.
+    rows_before = gradebook.read_text()
+    result = cli("batch", subs, "--csv", gradebook, "-q", "q1,q6", module="autograder")
+    assert "graded 0 submissions (7 already" in result.stdout
+    assert gradebook.read_text() == rows_before
