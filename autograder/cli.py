@@ -92,6 +92,14 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
         help="characters of an agent's printed output kept per test (8000)",
     )
     parser.add_argument("--junit", metavar="PATH", help="also write a JUnit XML report")
+    parser.add_argument("--html", metavar="PATH", help="also write a self-contained HTML report")
+    parser.add_argument(
+        "--feedback-dir",
+        default="feedback",
+        metavar="DIR",
+        help="where pictures of failed grid tests go (feedback/)",
+    )
+    parser.add_argument("--no-pictures", action="store_true", help="no pictures of failed tests")
     parser.add_argument("--gradescope", metavar="PATH", help="also write a Gradescope results.json")
     parser.add_argument(
         "--hidden",
@@ -243,13 +251,20 @@ def _grade(args) -> int:
     if note:
         text.write(f"note: {note}")
     limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
-    options = grading.Options(agent_dir=student_dir, timeout_s=args.timeout, limits=limits)
+    options = grading.Options(
+        agent_dir=student_dir,
+        timeout_s=args.timeout,
+        limits=limits,
+        pictures_dir=None if args.no_pictures else args.feedback_dir,
+    )
     result = grading.grade(questions, options, on_question=text.question)
     text.total(result)
     if args.json:
         report.write_json(result, args.json)
     if args.junit:
         report.write_junit(result, args.junit)
+    if args.html:
+        report.write_html(result, args.html)
     if args.gradescope:
         report.write_gradescope(result, args.gradescope)
     return EXIT_PASSED if result.all_passed else EXIT_FAILED

@@ -19,6 +19,7 @@ class Options:
     timeout_s: float | None = None  # overrides every test's own limit when set
     hide_expected: bool = False
     limits: Limits = field(default_factory=Limits)
+    pictures_dir: str | None = "feedback"  # where failure pictures go; None: none
 
 
 class Session:
@@ -52,6 +53,7 @@ def grade_question(question: Question, session: Session, skip_reason: str = "") 
     run: starting an interpreter per question cost a third of a full grade)."""
     started = time.perf_counter()
     results = []
+    pictured = [False]  # one picture per question: its first failed grid test
     for test in question.tests:
         test_started = time.perf_counter()
         if skip_reason:
@@ -60,6 +62,8 @@ def grade_question(question: Question, session: Session, skip_reason: str = "") 
             outcome = kinds.get(test.kind).grade(test, session)
             outcome_passed, message = outcome.passed, outcome.message
             output, details = outcome.output, outcome.details
+            if not outcome_passed:
+                message = _feedback(question, test, details, message, session.options, pictured)
         results.append(
             TestResult(
                 id=test.id,
@@ -83,6 +87,31 @@ def grade_question(question: Question, session: Session, skip_reason: str = "") 
         note=skip_reason,
         duration_s=time.perf_counter() - started,
     )
+
+
+def _feedback(question, test, details: dict, message: str, options: Options, pictured) -> str:
+    """For a failed grid test: a text diff in the details; for the first one of its
+    question, a picture on disk too (drawing costs about 0.3 s)."""
+    from autograder import pictures
+
+    if not pictures.applies(test, details):
+        return message
+    try:
+        details["diff"] = pictures.text_diff(test, details)
+        if options.pictures_dir and not pictured[0]:
+            pictured[0] = True
+            import os
+
+            from autograder.paths import shown
+
+            name = f"{question.id}-{os.path.splitext(test.id)[0]}"
+            path = pictures.write_picture(test, details, options.pictures_dir, name)
+            details["picture"] = path
+            message += f"\npicture: {shown(path)}"
+    except Exception as error:  # feedback must never stop grading
+        details.pop("picture", None)
+        message += f"\n(no picture: {type(error).__name__}: {error})"
+    return message
 
 
 def _score(question: Question, results: list[TestResult]) -> float:

@@ -46,6 +46,8 @@ class TextReport:
             if not test.passed and test.message and not result.note:
                 for line in test.message.splitlines():
                     self.write(f"        {line}")
+                for line in test.details.get("diff", []):
+                    self.write(f"        {line}")
             if test.output and not test.passed:
                 self.write("        what your code printed:")
                 for line in test.output.splitlines()[:20]:
@@ -202,3 +204,69 @@ def write_junit(report: Report, path: str) -> None:
 
 def write_gradescope(report: Report, path: str) -> None:
     write_text(path, json.dumps(as_gradescope(report), indent=2) + "\n")
+
+
+def as_html(report: Report) -> str:
+    """One self-contained page: every question and test, messages, durations, and the
+    failure pictures inline. No scripts or styles from anywhere else."""
+    import base64
+    import html
+
+    def esc(text) -> str:
+        return html.escape(str(text))
+
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        "<title>rlgrade report</title><style>",
+        "body{font-family:system-ui,sans-serif;margin:2em;max-width:70em;color:#222}",
+        "h2{margin-top:1.6em;border-bottom:1px solid #ccc}",
+        ".pass{color:#1f5fa8;font-weight:bold}.fail{color:#b3261e;font-weight:bold}",
+        "pre{background:#f4f4f4;padding:.6em;overflow-x:auto;font-size:.85em}",
+        "table{border-collapse:collapse}td,th{padding:.2em .8em;text-align:left}",
+        "img{max-width:100%;border:1px solid #ddd;margin:.4em 0}",
+        "</style></head><body>",
+        f"<h1>rlgrade: {esc(points(report.score))} / {esc(points(report.max_score))}</h1>",
+        f"<p>graded in {report.duration_s:.2f} s</p><table><tr><th>question</th>"
+        "<th>title</th><th>score</th></tr>",
+    ]
+    for q in report.questions:
+        parts.append(
+            f"<tr><td><a href='#{esc(q.id)}'>{esc(q.id)}</a></td><td>{esc(q.title)}"
+            f"</td><td>{esc(points(q.score))}/{esc(points(q.max_score))}</td></tr>"
+        )
+    parts.append("</table>")
+    for q in report.questions:
+        parts.append(
+            f"<h2 id='{esc(q.id)}'>{esc(q.id)}: {esc(q.title)} "
+            f"({esc(points(q.score))}/{esc(points(q.max_score))})</h2>"
+        )
+        if q.note:
+            parts.append(f"<p>{esc(q.note)}</p>")
+        for t in q.tests:
+            mark = (
+                "<span class='pass'>PASS</span>" if t.passed else ("<span class='fail'>FAIL</span>")
+            )
+            parts.append(
+                f"<h3 class='test'>{mark} {esc(t.id)} <small>{esc(t.description)} "
+                f"({t.duration_s:.2f} s)</small></h3>"
+            )
+            if not t.passed and t.message:
+                parts.append(f"<pre class='message'>{esc(t.message)}</pre>")
+                if t.details.get("diff"):
+                    parts.append(f"<pre class='diff'>{esc(chr(10).join(t.details['diff']))}</pre>")
+            picture = t.details.get("picture")
+            if picture and os.path.exists(picture):
+                with open(picture, "rb") as handle:
+                    data = base64.b64encode(handle.read()).decode("ascii")
+                parts.append(
+                    f"<img alt='expected and actual values of {esc(t.id)}' "
+                    f"src='data:image/png;base64,{data}'>"
+                )
+            if t.output and not t.passed:
+                parts.append(f"<p>what your code printed:</p><pre>{esc(t.output)}</pre>")
+    parts.append("</body></html>\n")
+    return "\n".join(parts)
+
+
+def write_html(report: Report, path: str) -> None:
+    write_text(path, as_html(report))

@@ -48,6 +48,9 @@ def build_parser():
     parser.add_argument("--json", metavar="PATH", help="write steps, velocity and curve")
     parser.add_argument("--plot", metavar="PNG", help="draw the learning curve")
     parser.add_argument("--gif", metavar="PATH", help="film the greedy robot")
+    parser.add_argument(
+        "--html", metavar="PATH", help="write a page that replays the greedy robot and the curve"
+    )
     parser.add_argument("--gif-actions", type=int, default=40, help="actions filmed (40)")
     return parser
 
@@ -110,6 +113,35 @@ def greedy_run(agent, environment, actions: int, film=None) -> float:
     return (environment.crawlingRobot.x - start) / actions
 
 
+def record_frames(agent, actions: int) -> list:
+    """The greedy robot, three frames per action, for the replay page."""
+    from environments.crawler import CrawlingRobotEnvironment
+
+    environment = CrawlingRobotEnvironment()
+    frames = []
+
+    def snapshot(robot, action):
+        frames.append(
+            {
+                "x": robot.x,
+                "body": [list(p) for p in robot.body_corners()],
+                "limbs": [list(p) for p in robot.limb_points()],
+                "action": action,
+            }
+        )
+
+    snapshot(environment.crawlingRobot, "start")
+    for _ in range(actions):
+        state = environment.getCurrentState()
+        action = agent.getPolicy(state)
+        next_state = environment.states.next_state(state, action)
+        environment.crawlingRobot.command(
+            next_state, frames=3, on_frame=lambda robot, a=action: snapshot(robot, a)
+        )
+        environment.state = next_state
+    return frames
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from environments import loading
@@ -163,6 +195,14 @@ def main(argv=None) -> int:
             curve, args.plot, f"Q-learning on the crawler ({direction}), seed {args.seed}"
         )
         print(f"saved {args.plot}")
+    if args.html:
+        from environments import html
+
+        frames = record_frames(agent, args.gif_actions)
+        html.crawler_page(
+            frames, curve, f"The crawler after {args.steps} actions ({direction})", args.html
+        )
+        print(f"saved {args.html} ({len(frames)} frames)")
     if args.gif:
         from environments import render
 

@@ -68,6 +68,9 @@ def build_parser():
     parser.add_argument("--seed", type=int, default=None, help="seed for the episodes")
     parser.add_argument("--json", metavar="PATH", help="write values, Q-values and policy")
     parser.add_argument("--save", metavar="PNG", help="draw values, policy and Q-values")
+    parser.add_argument(
+        "--html", metavar="PATH", help="write a page that replays the iterations or the learning"
+    )
     return parser
 
 
@@ -100,8 +103,9 @@ def make_agent(args, mdp, environment, rng):
     return cls(mdp, args.discount, args.iterations)
 
 
-def run_episode(agent, environment, discount, number, say):
-    """One episode; returns its discounted return. Learning agents learn as they go."""
+def run_episode(agent, environment, discount, number, say, on_step=None):
+    """One episode; returns its discounted return. Learning agents learn as they go;
+    ``on_step(number, step, state, action, nextState, reward)`` sees every step."""
     learning = hasattr(agent, "observeTransition")
     if hasattr(agent, "startEpisode"):
         agent.startEpisode()
@@ -120,6 +124,8 @@ def run_episode(agent, environment, discount, number, say):
         say(f"  {state!s:>9} --{action}--> {nextState!s:<16} reward {reward:g}")
         if learning:
             agent.observeTransition(state, action, nextState, reward)
+        if on_step is not None:
+            on_step(number, state, action, nextState, reward)
         total += weight * reward
         weight *= discount
     if hasattr(agent, "stopEpisode"):
@@ -149,6 +155,25 @@ def contract_json(mdp, values, qvalues, policy) -> dict:
         ],
         "policy": [{"state": shown(s), "action": a} for s, a in policy.items()],
     }
+
+
+def value_frames(args, mdp, limit: int = 101) -> list:
+    """One frame per iteration count (at most ``limit``, spread evenly)."""
+    from environments import loading
+    from environments.html import grid_frame
+
+    module = loading.load_agent_module(
+        loading.resolve_agent_dir(args.agent_dir), "valueIterationAgents"
+    )
+    cls = getattr(module, VALUE_AGENTS[args.agent])
+    counts = list(range(args.iterations + 1))
+    if len(counts) > limit:
+        counts = sorted({round(i * args.iterations / (limit - 1)) for i in range(limit)})
+    frames = []
+    for count in counts:
+        values, qvalues, policy = collect(cls(mdp, args.discount, count), mdp)
+        frames.append(grid_frame(values, qvalues, policy, f"after {count} iterations"))
+    return frames
 
 
 def main(argv=None) -> int:
@@ -192,9 +217,21 @@ def _run(args, mdp, environment, rng) -> int:
         values, qvalues, policy = collect(agent, mdp)
         print(text.values_grid(mdp, values, policy, f"Values after {args.iterations} iterations"))
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
+    frames = []
+    on_step = None
+    if args.html and args.agent == "q":
+        from environments.html import grid_frame
+
+        def on_step(number, state, action, next_state, reward):
+            if len(frames) < 3000:
+                values, qvalues, policy = collect(agent, mdp)
+                caption = f"episode {number}: {state} --{action}--> {next_state}, reward {reward:g}"
+                where = next_state if isinstance(next_state, tuple) else None
+                frames.append(grid_frame(values, qvalues, policy, caption, where))
+
     returns = []
     for number in range(1, args.episodes + 1):
-        returns.append(run_episode(agent, environment, args.discount, number, say))
+        returns.append(run_episode(agent, environment, args.discount, number, say, on_step))
         say(f"  return: {returns[-1]:.4f}")
     if returns:
         print(f"Average return over {len(returns)} episodes: {sum(returns) / len(returns):.4f}")
@@ -210,6 +247,13 @@ def _run(args, mdp, environment, rng) -> int:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(contract_json(mdp, values, qvalues, policy), handle, indent=1)
             handle.write("\n")
+    if args.html:
+        from environments import html
+
+        if args.agent != "q":
+            frames = value_frames(args, mdp)
+        html.gridworld_page(mdp, frames, f"{args.agent} agent on {mdp.source}", args.html)
+        print(f"saved {args.html} ({len(frames)} frames)")
     if args.save:
         from environments import render
 

@@ -271,3 +271,46 @@ def learning_curve(curve: list, path: str, title: str = "") -> None:
         axes.set_title(title, fontsize=10)
     figure.tight_layout()
     figure.savefig(path)
+
+
+def draw_comparison(
+    gridworld, expected: dict, actual: dict, marked=(), title="", caption="", path=None
+):
+    """Expected (top row) against actual (bottom row): values with policy arrows, and
+    Q-values as triangles; ``marked`` cells (those that differ) are outlined in both.
+    ``expected`` and ``actual`` hold ``values``, ``qvalues`` and ``policy`` tables."""
+    cell = 1.0 if max(gridworld.width, gridworld.height) <= 8 else 0.5
+    panel_w = max(3.2, gridworld.width * cell)
+    panel_h = max(2.4, gridworld.height * cell)
+    figure = _figure(2 * panel_w + 0.8, 2 * panel_h + 1.4 + (0.3 if caption else 0))
+    cmap = _colormap()
+    numbers = [
+        v
+        for table in (expected, actual)
+        for name in ("values", "qvalues")
+        for v in table.get(name, {}).values()
+        if isinstance(v, (int, float))
+    ]
+    norm = _norm(numbers)
+    for row, (label, table) in enumerate((("expected", expected), ("yours", actual))):
+        for col, panel in enumerate(("values", "qvalues")):
+            axes = figure.add_subplot(2, 2, 2 * row + col + 1)
+            _grid_axes(axes, gridworld)
+            if panel == "values":
+                axes.set_title(f"{label}: values and greedy actions", fontsize=9)
+                _draw_values(
+                    axes, gridworld, table.get("values", {}), table.get("policy", {}), cmap, norm
+                )
+            else:
+                axes.set_title(f"{label}: Q-values", fontsize=9)
+                _draw_qvalues(axes, gridworld, table.get("qvalues", {}), cmap, norm)
+            for state in marked:
+                _outline(axes, state)
+    if title:
+        figure.suptitle(title, fontsize=10)
+    if caption:
+        figure.text(0.01, 0.01, caption, fontsize=7, family="monospace", va="bottom")
+    figure.tight_layout(rect=(0, 0.06 if caption else 0, 1, 0.95))
+    if path:
+        figure.savefig(path)
+    return figure

@@ -24,10 +24,15 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXTURES = os.path.join(ROOT, "tests", "fixtures")
 
 
-def run_cli(*args, cwd=ROOT, timeout=120, module=None):
-    """Run ``python autograder.py ARGS`` (or ``python -m MODULE ARGS``); a CompletedProcess."""
+def run_cli(*args, cwd=ROOT, timeout=120, module=None, pictures=False):
+    """Run ``python autograder.py ARGS`` (or ``python -m MODULE ARGS``); a CompletedProcess.
+
+    Grading runs draw no failure pictures unless ``pictures`` (they cost time, and only
+    the picture tests look at them)."""
     command = [sys.executable]
     command += ["-m", module] if module else [os.path.join(ROOT, "autograder.py")]
+    if not module and not pictures and "--no-pictures" not in args:
+        args = (*args, "--no-pictures")
     env = dict(os.environ, NO_COLOR="1")
     return subprocess.run(
         command + [str(a) for a in args],

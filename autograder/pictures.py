@@ -1,0 +1,101 @@
+"""Feedback for failed grid tests: a PNG of expected against actual, and a compact text
+diff for the terminal. Made only for failures (and never for hidden tests, whose
+expectations stay secret), so a passing run never imports matplotlib."""
+
+from __future__ import annotations
+
+import os
+
+from autograder import compare
+from autograder.protocol import show_state, state_key
+
+
+def _tables(checkpoint: dict) -> dict:
+    return {
+        "values": {state_key(e["state"]): e["value"] for e in checkpoint.get("values", [])},
+        "qvalues": {
+            (state_key(e["state"]), e["action"]): e["value"] for e in checkpoint.get("qvalues", [])
+        },
+        "policy": {state_key(e["state"]): e["actions"][0] for e in checkpoint.get("policy", [])},
+    }
+
+
+def _numbers_only(table: dict) -> dict:
+    return {key: value for key, value in table.items() if isinstance(value, float)}
+
+
+def applies(test, details: dict) -> bool:
+    return (
+        not getattr(test, "hidden", False)
+        and test.data.get("environment", {}).get("type") == "gridworld"
+        and "checkpoint" in details
+        and "actual" in details
+        and "checkpoints" in test.data
+    )
+
+
+def compare_tables(test, details: dict):
+    from autograder.kinds._common import check_gridworld
+
+    data = test.data
+    checkpoint = data["checkpoints"][details["checkpoint"]]
+    expected = _tables(checkpoint)
+    raw = compare.index_outputs(details["actual"])
+    actual = {
+        "values": _numbers_only(raw["values"]),
+        "qvalues": _numbers_only(raw["qvalues"]),
+        "policy": {k: v for k, v in raw["policy"].items() if isinstance(v, str)},
+    }
+    tolerance = compare.tolerance_of(data)
+    mismatches = compare.compare_checkpoint(checkpoint, raw, tolerance)
+    marked = sorted({m.state for m in mismatches if isinstance(m.state, tuple)})
+    return check_gridworld(data["environment"], ""), checkpoint, expected, actual, marked
+
+
+def label(checkpoint: dict) -> str:
+    if "iterations" in checkpoint:
+        return f"after {checkpoint['iterations']} iterations"
+    return f"after {checkpoint.get('after', '?')} updates"
+
+
+def recent_transitions(test, checkpoint: dict, count: int = 5) -> list[str]:
+    after = checkpoint.get("after")
+    transitions = test.data.get("transitions")
+    if after is None or not transitions:
+        return []
+    lines = []
+    for index in range(max(0, after - count), after):
+        s, a, s2, r = transitions[index]
+        lines.append(f"{index + 1:>5}: {show_state(s)} --{a}--> {show_state(s2)}  reward {r:g}")
+    return lines
+
+
+def write_picture(test, details: dict, folder: str, name: str) -> str:
+    from environments import render
+
+    mdp, checkpoint, expected, actual, marked = compare_tables(test, details)
+    os.makedirs(folder, exist_ok=True)
+    path = os.path.join(folder, f"{name}.png")
+    recent = recent_transitions(test, checkpoint)
+    caption = ("the last updates before this checkpoint:\n" + "\n".join(recent)) if recent else ""
+    title = f"{test.id}, {label(checkpoint)}: expected (top) and yours (bottom)"
+    if marked:
+        title += "; cells that differ are outlined"
+    render.draw_comparison(mdp, expected, actual, marked, title, caption, path)
+    return path
+
+
+def text_diff(test, details: dict) -> list[str]:
+    """Expected and actual values side by side, as text grids (two decimals, the greedy
+    action after each number), then the cells that differ beyond the tolerance."""
+    from environments.text import values_grid
+
+    mdp, checkpoint, expected, actual, marked = compare_tables(test, details)
+    left = values_grid(mdp, expected["values"], expected["policy"], "expected").splitlines()
+    right = values_grid(mdp, actual["values"], actual["policy"], "yours").splitlines()
+    width = max(len(line) for line in left)
+    lines = [f"{label(checkpoint)}:"]
+    lines += [f"{a:<{width}}   {b}" for a, b in zip(left, right)]
+    if marked:
+        lines.append("differ: " + ", ".join(show_state(s) for s in marked[:12]))
+    return lines
