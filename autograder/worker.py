@@ -456,7 +456,9 @@ def _apply_limits(settings: dict) -> None:
         import importlib
 
         from autograder.kinds import KINDS
+        from environments import classic
 
+        classic.install()  # the project folder may be unreadable for the worker's user
         for module in PRELOAD + tuple(f"autograder.kinds.{kind}" for kind in KINDS):
             try:
                 importlib.import_module(module)

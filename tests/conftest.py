@@ -44,6 +44,37 @@ def run_cli(*args, cwd=ROOT, timeout=120, module=None, pictures=False):
     )
 
 
+def variant_folder(family: str, name: str, folder, with_reference=()) -> str:
+    """A student folder holding one buggy variant (``tests/fixtures/FAMILY/make.py``),
+    and copies of the reference files named in ``with_reference``."""
+    import importlib.util
+    import shutil
+
+    spec = importlib.util.spec_from_file_location(
+        f"make_{family}", os.path.join(FIXTURES, family, "make.py")
+    )
+    make = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make)
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, make.FILE), "w", encoding="utf-8") as handle:
+        handle.write(make.variant(name))
+    for file in with_reference:
+        shutil.copy(os.path.join(ROOT, "reference", file), folder)
+    return str(folder)
+
+
+@pytest.fixture(scope="session")
+def vi_in_place(tmp_path_factory):
+    """A value iteration that updates in place: fails most of q1."""
+    return variant_folder("vi_buggy", "in_place", tmp_path_factory.mktemp("vi") / "vi_in_place")
+
+
+@pytest.fixture(scope="session")
+def vi_wrong_one_state(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("vi") / "vi_wrong_one_state"
+    return variant_folder("vi_buggy", "wrong_one_state", folder)
+
+
 @pytest.fixture
 def cli():
     return run_cli

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from .conftest import FIXTURES, ROOT
+from .conftest import ROOT
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 needs_chromium = pytest.mark.skipif(
@@ -154,11 +154,11 @@ def test_the_crawler_page_replays_the_robot(cli, tmp_path):
 
 
 @needs_chromium
-def test_the_html_report_opens_from_disk_with_its_pictures(cli, tmp_path):
+def test_the_html_report_opens_from_disk_with_its_pictures(cli, tmp_path, vi_in_place):
     report = tmp_path / "report.html"
     result = cli(
         "--student-dir",
-        os.path.join(FIXTURES, "vi_in_place"),
+        vi_in_place,
         "-q",
         "q1",
         "--html",
@@ -175,8 +175,8 @@ def test_the_html_report_opens_from_disk_with_its_pictures(cli, tmp_path):
     assert "http" not in open(report).read().replace("http://www.w3.org", "")
 
 
-def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path):
-    folder = os.path.join(FIXTURES, "vi_in_place")
+def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path, vi_in_place):
+    folder = vi_in_place
     result = cli("--student-dir", folder, "-q", "q1", cwd=tmp_path, pictures=True)
     assert result.returncode == 1
     pictures = sorted(os.listdir(tmp_path / "feedback"))
@@ -186,7 +186,7 @@ def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path):
     assert "expected" in result.stdout and "yours" in result.stdout and "differ: " in result.stdout
     quiet = cli(
         "--student-dir",
-        os.path.join(FIXTURES, "vi_in_place"),
+        vi_in_place,
         "-q",
         "q1",
         "--no-pictures",

@@ -73,10 +73,8 @@ def test_classic_solved_files_get_full_marks(cli):
     assert report_of(result)["score"] == 41
 
 
-def test_an_agent_wrong_at_one_state_is_told_where(cli):
-    result = cli(
-        "--student-dir", os.path.join(FIXTURES, "vi_wrong_one_state"), "-q", "q1", "--json", "-"
-    )
+def test_an_agent_wrong_at_one_state_is_told_where(cli, vi_wrong_one_state):
+    result = cli("--student-dir", vi_wrong_one_state, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     tests = report_of(result)["questions"][0]["tests"]
     first = tests[0]  # the column 10 / _ / S / _ / -10: (0, 0) is the -10 exit
@@ -86,8 +84,8 @@ def test_an_agent_wrong_at_one_state_is_told_where(cli):
     assert [t["id"] for t in tests if t["passed"]] == ["03-vertical-bridge.json"]
 
 
-def test_in_place_updates_are_caught(cli):
-    result = cli("--student-dir", os.path.join(FIXTURES, "vi_in_place"), "-q", "q1", "--json", "-")
+def test_in_place_updates_are_caught(cli, vi_in_place):
+    result = cli("--student-dir", vi_in_place, "-q", "q1", "--json", "-")
     assert result.returncode == 1
     report = report_of(result)
     assert report["score"] < report["max_score"]

@@ -15,7 +15,6 @@ import pytest
 from .conftest import FIXTURES, ROOT
 
 REFERENCE = os.path.join(ROOT, "reference")
-BUGGY = os.path.join(FIXTURES, "vi_in_place")
 
 
 def graded(cli, tmp_path, folder, *args):
@@ -39,8 +38,8 @@ def graded(cli, tmp_path, folder, *args):
     )
 
 
-def test_junit_and_gradescope_agree_with_the_json_report(cli, tmp_path):
-    report, junit, gradescope = graded(cli, tmp_path, BUGGY, "-q", "q1,q6")
+def test_junit_and_gradescope_agree_with_the_json_report(cli, tmp_path, vi_in_place):
+    report, junit, gradescope = graded(cli, tmp_path, vi_in_place, "-q", "q1,q6")
     tests = [(q["id"], t) for q in report["questions"] for t in q["tests"]]
     # JUnit: one testsuite per question, one testcase per test, failures with messages.
     assert junit.tag == "testsuites"
@@ -65,13 +64,13 @@ def test_junit_and_gradescope_agree_with_the_json_report(cli, tmp_path):
     assert "execution_time" in gradescope and "output" in gradescope
 
 
-def test_hidden_tests_pass_with_the_reference_and_hide_their_answers(cli, tmp_path):
+def test_hidden_tests_pass_with_the_reference_and_hide_their_answers(cli, tmp_path, vi_in_place):
     report, _, _ = graded(cli, tmp_path, REFERENCE, "-q", "q1,q6,q7,q13", "--hidden", "11")
     hidden = [t for q in report["questions"] for t in q["tests"] if t["id"].startswith("hidden")]
     assert len(hidden) >= 10 and all(t["passed"] for t in hidden)
     assert report["score"] == report["max_score"]
     # A buggy agent fails them, and the messages name no expected value.
-    report, _, _ = graded(cli, tmp_path, BUGGY, "-q", "q1", "--hidden", "11")
+    report, _, _ = graded(cli, tmp_path, vi_in_place, "-q", "q1", "--hidden", "11")
     failed = [
         t
         for q in report["questions"]

@@ -3,14 +3,12 @@ the exploration function, with the lecture's worked examples as tests."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
-import shutil
 
 import pytest
 
-from .conftest import FIXTURES, ROOT
+from .conftest import ROOT, variant_folder
 
 CASES = os.path.join(ROOT, "test_cases")
 
@@ -40,17 +38,12 @@ def test_the_lecture_examples_are_the_test_cases():
 
 
 def submission(tmp_path, variant):
-    spec = importlib.util.spec_from_file_location(
-        "make_passive", os.path.join(FIXTURES, "passive_buggy", "make.py")
+    return variant_folder(
+        "passive_buggy",
+        variant,
+        tmp_path / variant,
+        ("valueIterationAgents.py", "qlearningAgents.py"),
     )
-    make = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(make)
-    folder = tmp_path / variant
-    folder.mkdir()
-    for name in ("valueIterationAgents.py", "qlearningAgents.py"):
-        shutil.copy(os.path.join(ROOT, "reference", name), folder / name)
-    (folder / "passiveAgents.py").write_text(make.variant(variant))
-    return folder
 
 
 @pytest.mark.parametrize(

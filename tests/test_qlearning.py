@@ -3,7 +3,6 @@ epsilon-greedy statistics and live learning."""
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 
@@ -15,7 +14,7 @@ from autograder.recording import record_gridworld
 from environments.gridworld import Gridworld
 from environments.loading import load_agent_module
 
-from .conftest import FIXTURES, ROOT
+from .conftest import FIXTURES, ROOT, variant_folder
 from .strategies import grids
 
 Q6 = os.path.join(ROOT, "test_cases", "q6")
@@ -23,14 +22,7 @@ Q7 = os.path.join(ROOT, "test_cases", "q7")
 
 
 def buggy(name: str, folder) -> str:
-    spec = importlib.util.spec_from_file_location(
-        "make", os.path.join(FIXTURES, "q_buggy", "make.py")
-    )
-    make = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(make)
-    folder.mkdir(exist_ok=True)
-    (folder / "qlearningAgents.py").write_text(make.variant(name))
-    return str(folder)
+    return variant_folder("q_buggy", name, folder)
 
 
 def grade(cli, folder, *args):
