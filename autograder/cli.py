@@ -100,6 +100,11 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
         help="where pictures of failed grid tests go (feedback/)",
     )
     parser.add_argument("--no-pictures", action="store_true", help="no pictures of failed tests")
+    parser.add_argument(
+        "--all-pictures",
+        action="store_true",
+        help="a picture for every failed grid test, not only the first of each question",
+    )
     parser.add_argument("--gradescope", metavar="PATH", help="also write a Gradescope results.json")
     parser.add_argument(
         "--hidden",
@@ -256,6 +261,7 @@ def _grade(args) -> int:
         timeout_s=args.timeout,
         limits=limits,
         pictures_dir=None if args.no_pictures else args.feedback_dir,
+        all_pictures=args.all_pictures,
     )
     result = grading.grade(questions, options, on_question=text.question)
     text.total(result)

@@ -20,6 +20,7 @@ class Options:
     hide_expected: bool = False
     limits: Limits = field(default_factory=Limits)
     pictures_dir: str | None = "feedback"  # where failure pictures go; None: none
+    all_pictures: bool = False  # a picture for every failed grid test, not just the first
 
 
 class Session:
@@ -98,7 +99,7 @@ def _feedback(question, test, details: dict, message: str, options: Options, pic
         return message
     try:
         details["diff"] = pictures.text_diff(test, details)
-        if options.pictures_dir and not pictured[0]:
+        if options.pictures_dir and (options.all_pictures or not pictured[0]):
             pictured[0] = True
             import os
 

@@ -194,6 +194,17 @@ def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path, vi_in
         pictures=True,
     )
     assert "picture:" not in quiet.stdout
+    every = cli(
+        "--student-dir",
+        folder,
+        "-q",
+        "q1",
+        "--all-pictures",
+        "--feedback-dir",
+        tmp_path / "all",
+        pictures=True,
+    )
+    assert len(os.listdir(tmp_path / "all")) == every.stdout.count("FAIL") == 4
 
 
 def test_a_passing_run_imports_no_matplotlib(tmp_path):

@@ -203,3 +203,22 @@ def test_the_fast_path_gives_the_same_numbers_as_pymunks_public_api(monkeypatch)
     slow, _ = run()
     assert used_fast, "this pymunk offers the C entry points"
     assert fast == slow
+
+
+def test_an_agent_that_does_not_learn_fails_the_crawler_live_tests(cli, tmp_path):
+    from .conftest import variant_folder
+
+    folder = variant_folder("q_buggy", "no_learning", tmp_path / "lazy")
+    tests = ("02-live-forwards.json", "03-live-backwards.json")
+    for name in tests:
+        result = cli(
+            "-t",
+            os.path.join(ROOT, "test_cases", "q9", name),
+            "--student-dir",
+            folder,
+            "--json",
+            "-",
+        )
+        assert result.returncode == 1
+        message = json.loads(result.stdout)["questions"][0]["tests"][0]["message"]
+        assert "the greedy policy moves the robot" in message

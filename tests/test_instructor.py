@@ -15,7 +15,9 @@ TEST_CASES = os.path.join(ROOT, "test_cases")
 def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
     result = cli("generate", "--all", "--test-dir", tmp_path, module="autograder")
     assert result.returncode == 0, result.stderr
-    for question in ("q1",):
+    questions = sorted(n[:-5] for n in os.listdir(os.path.join(TEST_CASES, "specs")))
+    assert len(questions) == 14
+    for question in questions:
         stored = os.path.join(TEST_CASES, question)
         fresh = tmp_path / question
         names = sorted(os.listdir(stored))
