@@ -78,9 +78,9 @@ def write_picture(test, details: dict, folder: str, name: str) -> str:
     path = os.path.join(folder, f"{name}.png")
     recent = recent_transitions(test, checkpoint)
     caption = ("the last updates before this checkpoint:\n" + "\n".join(recent)) if recent else ""
-    title = f"{test.id}, {label(checkpoint)}: expected (top) and yours (bottom)"
+    title = f"{test.id}, {label(checkpoint)}\nexpected (top) and yours (bottom)"
     if marked:
-        title += "; cells that differ are outlined"
+        title += "; the cells that differ are outlined"
     render.draw_comparison(mdp, expected, actual, marked, title, caption, path)
     return path
 

@@ -31,6 +31,20 @@ def _norm(numbers):
     return TwoSlopeNorm(vcenter=0.0, vmin=-bound, vmax=bound)
 
 
+def _short(number) -> str:
+    """A number in at most five or six characters, for the small Q-value triangles."""
+    if not isinstance(number, (int, float)):
+        return "?"
+    magnitude = abs(number)
+    return (
+        f"{number:.2f}"
+        if magnitude < 10
+        else f"{number:.1f}"
+        if magnitude < 100
+        else (f"{number:.0f}")
+    )
+
+
 def _text_color(rgba) -> str:
     red, green, blue = rgba[:3]
     return "black" if 0.299 * red + 0.587 * green + 0.114 * blue > 0.5 else "white"
@@ -155,7 +169,7 @@ def _draw_qvalues(axes, gridworld, qvalues, cmap, norm):
                 q = qvalues.get(((x, y), "exit"))
                 color = cmap(norm(q)) if isinstance(q, (int, float)) else (1, 1, 1, 1)
                 axes.add_patch(Rectangle((x, y), 1, 1, facecolor=color, edgecolor="white"))
-                label = f"{q:.2f}" if isinstance(q, (int, float)) else "?"
+                label = _short(q)
                 axes.text(
                     *centre,
                     f"exit\n{label}",
@@ -178,7 +192,7 @@ def _draw_qvalues(axes, gridworld, qvalues, cmap, norm):
                     Polygon([a, b, centre], closed=True, facecolor=color, edgecolor="white", lw=0.8)
                 )
                 dx, dy = ARROWS[action]
-                label = f"{q:.2f}" if isinstance(q, (int, float)) else "?"
+                label = _short(q)
                 axes.text(
                     x + 0.5 + dx * 0.3,
                     y + 0.5 + dy * 0.32,
@@ -307,7 +321,7 @@ def draw_comparison(
             for state in marked:
                 _outline(axes, state)
     if title:
-        figure.suptitle(title, fontsize=10)
+        figure.suptitle(title, fontsize=9)
     if caption:
         figure.text(0.01, 0.01, caption, fontsize=7, family="monospace", va="bottom")
     figure.tight_layout(rect=(0, 0.06 if caption else 0, 1, 0.95))
