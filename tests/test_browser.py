@@ -15,11 +15,66 @@ import pytest
 from .conftest import ROOT
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+DRIVER = shutil.which("chromedriver")
 needs_chromium = pytest.mark.skipif(
     CHROMIUM is None,
     reason="headless Chromium is not installed: 'apt-get install chromium' (Debian) "
     "brings it; .ci/run installs it",
 )
+try:
+    import selenium  # noqa: F401
+except ImportError:
+    selenium = None
+needs_driver = pytest.mark.skipif(
+    CHROMIUM is None or DRIVER is None or selenium is None,
+    reason="driving Chromium needs Debian's 'chromium' and 'chromium-driver' and the "
+    "'selenium' package (the dev extra); .ci/run installs them",
+)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    """Headless Chromium driven through chromedriver (no download of anything)."""
+    from selenium import webdriver
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    options = Options()
+    options.binary_location = CHROMIUM
+    for flag in (
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        "--window-size=1200,900",
+    ):
+        options.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    yield driver
+    driver.quit()
+
+
+def slide_to(browser, frame: int) -> None:
+    """Move the page's slider with the keyboard, as a person would, one step a key."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    slider = browser.find_element(By.ID, "frame")
+    slider.send_keys(Keys.HOME)
+    for _ in range(frame):
+        slider.send_keys(Keys.ARROW_RIGHT)
+    assert slider.get_attribute("value") == str(frame)
+
+
+def shown(browser, element_id: str) -> str:
+    from selenium.webdriver.common.by import By
+
+    return browser.find_element(By.ID, element_id).text
+
+
 REFERENCE = os.path.join(ROOT, "reference")
 
 
@@ -56,8 +111,8 @@ def page_data(path) -> dict:
     return json.loads(payload.group(1).replace("<\\/", "</"))
 
 
-@needs_chromium
-def test_the_value_iteration_page_shows_the_values_of_each_iteration(cli, tmp_path):
+@needs_driver
+def test_the_value_iteration_page_shows_the_values_of_each_iteration(cli, tmp_path, browser):
     from environments.gridworld import Gridworld
     from environments.loading import load_agent_module
 
@@ -80,17 +135,20 @@ def test_the_value_iteration_page_shows_the_values_of_each_iteration(cli, tmp_pa
     )
     assert result.returncode == 0, result.stderr
     agent_class = load_agent_module(REFERENCE, "valueIterationAgents").ValueIterationAgent
-    for k in (0, 4, 12):
-        drawn = dom(page, tmp_path, f"#frame={k}")
+    browser.get(f"file://{page}")
+    for k in (0, 4, 12, 7):
+        slide_to(browser, k)
         agent = agent_class(Gridworld("MazeGrid"), 0.9, k)
         for state in [(0, 0), (2, 2), (3, 4), (2, 4)]:
-            assert text_of(drawn, f"v-{state[0]}-{state[1]}") == f"{agent.getValue(state):.2f}"
-        assert f"after {k} iterations" in drawn
-        assert text_of(drawn, "q-2-2-north") == f"{agent.getQValue((2, 2), 'north'):.2f}"
+            assert shown(browser, f"v-{state[0]}-{state[1]}") == f"{agent.getValue(state):.2f}"
+        assert shown(browser, "caption") == f"after {k} iterations"
+        assert shown(browser, "q-2-2-north") == f"{agent.getQValue((2, 2), 'north'):.2f}"
+    # A link can open the page at a frame too.
+    assert "after 5 iterations" in dom(page, tmp_path, "#frame=5")
 
 
-@needs_chromium
-def test_the_q_learning_page_replays_episodes_and_steps(cli, tmp_path):
+@needs_driver
+def test_the_q_learning_page_replays_episodes_and_steps(cli, tmp_path, browser):
     page, out = tmp_path / "q.html", tmp_path / "q.json"
     result = cli(
         "-a",
@@ -129,8 +187,8 @@ def test_the_q_learning_page_replays_episodes_and_steps(cli, tmp_path):
         assert text_of(drawn, f"q-{state[0]}-{state[1]}-{action}") == f"{value:.2f}"
 
 
-@needs_chromium
-def test_the_crawler_page_replays_the_robot(cli, tmp_path):
+@needs_driver
+def test_the_crawler_page_replays_the_robot(cli, tmp_path, browser):
     page = tmp_path / "crawl.html"
     result = cli(
         "--agent-dir",
@@ -146,11 +204,13 @@ def test_the_crawler_page_replays_the_robot(cli, tmp_path):
     assert result.returncode == 0, result.stderr
     data = page_data(page)
     assert len(data["frames"]) == 31 and len(data["curve"]) == 50
+    browser.get(f"file://{page}")
     for k in (0, 15, 30):
-        drawn = dom(page, tmp_path, f"#frame={k}")
+        slide_to(browser, k)
         moved = data["frames"][k]["x"] - data["frames"][0]["x"]
-        assert text_of(drawn, "distance") == f"{moved:.1f}"
-        assert "<polyline" in drawn
+        assert shown(browser, "distance") == f"{moved:.1f}"
+        assert shown(browser, "action") == data["frames"][k]["action"]
+    assert "<polyline" in dom(page, tmp_path)
 
 
 @needs_chromium
