@@ -51,7 +51,7 @@ def random_grid(rng: random.Random) -> list[str]:
             return [" ".join(row) for row in cells]
 
 
-def _environment(rng, old: dict) -> dict:
+def _environment(rng) -> dict:
     return {
         "type": "gridworld",
         "grid": random_grid(rng),
@@ -65,11 +65,11 @@ def variant_spec(test: TestCase, rng: random.Random) -> dict | None:
     data = copy.deepcopy(kinds.get(test.kind).skeleton(test.data))
     kind = test.kind
     if kind in GRID_KINDS:
-        data["environment"] = _environment(rng, data["environment"])
+        data["environment"] = _environment(rng)
         data["agent"]["discount"] = rng.choice([0.5, 0.8, 0.9, 0.95])
         return data
     if kind in REPLAY_KINDS and data["environment"].get("type") == "gridworld":
-        data["environment"] = _environment(rng, data["environment"])
+        data["environment"] = _environment(rng)
         data.pop("transitions", None)
         steps = rng.randint(200, 900)
         data["record"] = {"seed": rng.randrange(10**9), "steps": steps}
@@ -78,7 +78,7 @@ def variant_spec(test: TestCase, rng: random.Random) -> dict | None:
             data["checkpoints"] = [min(c, steps) for c in counts[:10]] + ["end"]
         return data
     if kind in PASSIVE_KINDS:
-        environment = _environment(rng, {})
+        environment = _environment(rng)
         count = "after" if kind == "td_learning" else "after_episodes"
         data["record"] = {
             "environment": environment,

@@ -78,14 +78,14 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     assert again.returncode == 2 and "not empty" in again.stderr
 
 
-def test_batch_grades_every_submission_and_resumes(cli, tmp_path):
+def test_batch_grades_every_submission_and_resumes(cli, tmp_path, vi_in_place):
     import csv
     import zipfile
 
     subs = tmp_path / "subs"
     fixtures = os.path.join(ROOT, "tests", "fixtures")
-    for name, source in (("alice", "classic_solution"), ("bob", "vi_in_place")):
-        shutil.copytree(os.path.join(fixtures, source), subs / name)
+    shutil.copytree(os.path.join(fixtures, "classic_solution"), subs / "alice")
+    shutil.copytree(vi_in_place, subs / "bob")
     shutil.copytree(os.path.join(ROOT, "student"), subs / "carol")
     (subs / "dave").mkdir()
     (subs / "dave" / "valueIterationAgents.py").write_text("import sys\nsys.exit(0)\n")

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import numbers
-import random
 
 from autograder.errors import GraderError
 from autograder.kinds import _common, q_learning_live
@@ -101,7 +100,6 @@ def _learn(payload, values, ctx):
         }
         ((path, bad),) = q_learning_live.run_live(cls, live, ctx)
         runs.append([encode_state(path[-1]), bad])
-    random.seed(0)
     return runs
 
 
