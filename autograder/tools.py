@@ -127,6 +127,7 @@ def _grade_folder(project: str, student_dir: str, extra=(), timeout: float = 900
             "--json",
             report,
             "--no-color",
+            "--no-pictures",  # a gradebook needs scores, not pictures in the project folder
             *extra,
         ]
         result = subprocess.run(

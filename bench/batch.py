@@ -13,12 +13,15 @@ from _timing import ROOT
 if __name__ == "__main__":
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 100
     questions = sys.argv[2] if len(sys.argv) > 2 else ""
-    sources = [
-        os.path.join(ROOT, "reference"),
-        os.path.join(ROOT, "tests", "fixtures", "vi_in_place"),
-        os.path.join(ROOT, "student"),
-    ]
     with tempfile.TemporaryDirectory() as scratch:
+        sys.path.insert(0, os.path.join(ROOT, "tests", "fixtures", "vi_buggy"))
+        import make  # the buggy variants of the reference
+
+        wrong = os.path.join(scratch, "wrong")
+        shutil.copytree(os.path.join(ROOT, "reference"), wrong)
+        with open(os.path.join(wrong, make.FILE), "w") as handle:
+            handle.write(make.variant("in_place"))
+        sources = [os.path.join(ROOT, "reference"), wrong, os.path.join(ROOT, "student")]
         subs = os.path.join(scratch, "subs")
         for index in range(count):
             shutil.copytree(sources[index % 3], os.path.join(subs, f"s{index:03d}"))
