@@ -240,15 +240,16 @@ def test_a_bounded_fork_bomb_is_cleaned_up(tmp_path):
         "                break\n"
     )
     folder = attack(tmp_path, insert_after(RUN, code + "        self.iterations = -1\n"))
-    marker = str(tmp_path)
     result, messages, elapsed = grade(folder, tmp_path, questions="q1,q6")
     assert elapsed < 60
     time.sleep(0.5)
-    leftover = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True).stdout
-    assert not [
-        line for line in leftover.splitlines() if "rlgrade-" in line and "submission" in line
-    ], "forked processes survive the test"
-    assert marker
+    processes = subprocess.run(["ps", "-eo", "pid,args"], capture_output=True, text=True)
+    survivors = [
+        line
+        for line in processes.stdout.splitlines()
+        if "autograder.worker import serve" in line and "submission" in line
+    ]
+    assert not survivors, "forked processes survive the test"
 
 
 def test_allocating_memory_until_stopped_hits_the_memory_limit(tmp_path):
