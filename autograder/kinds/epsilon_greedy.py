@@ -196,6 +196,7 @@ def generate(data: dict, run) -> dict:
         "expected_share": p,
         "non_greedy_min": low,
         "non_greedy_max": high,
-        "false_failure_probability": tail_probability(n, p, low, high),
+        # Rounded: the last digits of lgamma and exp differ between Python versions.
+        "false_failure_probability": float(f"{tail_probability(n, p, low, high):.4g}"),
     }
     return data
