@@ -108,7 +108,9 @@ def write_text(path: str, text: str) -> None:
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             stream.write(text)
-        os.chmod(temporary, 0o644)
+        # As root the worker runs as another user: it must not read earlier reports.
+        root = hasattr(os, "geteuid") and os.geteuid() == 0
+        os.chmod(temporary, 0o600 if root else 0o644)
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):
