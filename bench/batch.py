@@ -14,13 +14,14 @@ if __name__ == "__main__":
     count = int(sys.argv[1]) if len(sys.argv) > 1 else 100
     questions = sys.argv[2] if len(sys.argv) > 2 else ""
     with tempfile.TemporaryDirectory() as scratch:
-        sys.path.insert(0, os.path.join(ROOT, "tests", "fixtures", "vi_buggy"))
-        import make  # the buggy variants of the reference
+        sys.path.insert(0, os.path.join(ROOT, "tests", "fixtures"))
+        from variants import variant  # the buggy variants of the reference
 
         wrong = os.path.join(scratch, "wrong")
         shutil.copytree(os.path.join(ROOT, "reference"), wrong)
-        with open(os.path.join(wrong, make.FILE), "w") as handle:
-            handle.write(make.variant("in_place"))
+        file, source = variant("vi_buggy", "in_place")
+        with open(os.path.join(wrong, file), "w") as handle:
+            handle.write(source)
         sources = [os.path.join(ROOT, "reference"), wrong, os.path.join(ROOT, "student")]
         subs = os.path.join(scratch, "subs")
         for index in range(count):

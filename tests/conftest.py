@@ -47,19 +47,16 @@ def run_cli(*args, cwd=ROOT, timeout=120, module=None, pictures=False):
 def variant_folder(family: str, name: str, folder, with_reference=()) -> str:
     """A student folder holding one buggy variant (``tests/fixtures/FAMILY/make.py``),
     and copies of the reference files named in ``with_reference``."""
-    import importlib.util
     import shutil
 
-    spec = importlib.util.spec_from_file_location(
-        f"make_{family}", os.path.join(FIXTURES, family, "make.py")
-    )
-    make = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(make)
+    from .fixtures.variants import variant
+
+    file, source = variant(family, name)
     os.makedirs(folder, exist_ok=True)
-    with open(os.path.join(folder, make.FILE), "w", encoding="utf-8") as handle:
-        handle.write(make.variant(name))
-    for file in with_reference:
-        shutil.copy(os.path.join(ROOT, "reference", file), folder)
+    with open(os.path.join(folder, file), "w", encoding="utf-8") as handle:
+        handle.write(source)
+    for other in with_reference:
+        shutil.copy(os.path.join(ROOT, "reference", other), folder)
     return str(folder)
 
 

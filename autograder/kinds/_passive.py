@@ -12,17 +12,33 @@ from autograder.results import Outcome
 MODULE = "passiveAgents"
 
 
-def check(data: dict, where: str) -> None:
+def check(data: dict, where: str, count_name: str) -> None:
+    """``count_name`` is ``after_episodes`` (checkpoints count episodes) or ``after``
+    (they count transitions)."""
     for e, episode in enumerate(data["episodes"]):
         if not episode:
             raise GraderError("an episode needs at least one transition", where, f"episodes[{e}]")
-    count_name = "after_episodes" if "after_episodes" in data["checkpoints"][0] else "after"
-    limit = len(data["episodes"]) if count_name == "after_episodes" else len(flat(data))
+    limit = _limit(data, count_name)
     for index, checkpoint in enumerate(data["checkpoints"]):
         if checkpoint.get(count_name, 0) > limit:
             raise GraderError(
                 f"there are only {limit}", where, f"checkpoints[{index}].{count_name}"
             )
+
+
+def _limit(data: dict, count_name: str) -> int:
+    return len(data["episodes"]) if count_name == "after_episodes" else len(flat(data))
+
+
+def labeller(count_name: str):
+    """How a checkpoint is named in messages: "after 3 episodes", "after 1 update"."""
+    unit = "episode" if count_name == "after_episodes" else "update"
+
+    def label(position, checkpoint):
+        n = checkpoint[count_name]
+        return f"after {n} {unit}{'s' if n != 1 else ''}"
+
+    return label
 
 
 def flat(data: dict) -> list:
@@ -119,7 +135,7 @@ def from_spec(spec: dict, count_name: str) -> dict:
                 episodes.append(current)
                 current = []
         data["episodes"] = episodes
-    total = len(data["episodes"]) if count_name == "after_episodes" else len(flat(data))
+    total = _limit(data, count_name)
     data["checkpoints"] = [
         cp if isinstance(cp, dict) else {count_name: total if cp == "end" else cp}
         for cp in data["checkpoints"]
@@ -127,13 +143,13 @@ def from_spec(spec: dict, count_name: str) -> dict:
     return data
 
 
-def generate(data: dict, run, extra=("values",)) -> dict:
-    outputs = run(payload_of(data))["checkpoints"]
+def generate(data: dict, run, count_name: str, extra=("values",)) -> dict:
+    outputs = run(payload_of(data, count_name))["checkpoints"]
     for checkpoint, output in zip(data["checkpoints"], outputs):
-        for name in extra:
+        for name in extra:  # in this order in the file
             if name == "values":
                 checkpoint["values"] = [{"state": s, "value": v} for s, v in output["values"]]
-            if name == "model":
+            elif name == "model":
                 checkpoint["model"] = [
                     {"state": s, "action": a, "next": t, "probability": p, "reward": r}
                     for s, a, t, p, r in output["model"]
@@ -141,11 +157,7 @@ def generate(data: dict, run, extra=("values",)) -> dict:
     return data
 
 
-def payload_of(data: dict) -> dict:
-    keys = ("agent", "episodes", "iterations")
-    payload = {key: data[key] for key in keys if key in data}
-    payload["checkpoints"] = data["checkpoints"]
-    count_name = "after_episodes" if "after_episodes" in data["checkpoints"][0] else "after"
+def payload_of(data: dict, count_name: str) -> dict:
+    payload = {key: data[key] for key in ("agent", "episodes", "iterations") if key in data}
     payload["counts"] = [cp[count_name] for cp in data["checkpoints"]]
-    payload.pop("checkpoints")
     return payload

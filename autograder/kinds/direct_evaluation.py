@@ -9,11 +9,15 @@ from autograder.kinds import _passive
 
 MODULE = _passive.MODULE
 COUNT = "after_episodes"
-check = _passive.check
+label = _passive.labeller(COUNT)
+
+
+def check(data: dict, where: str) -> None:
+    _passive.check(data, where, COUNT)
 
 
 def payload(data: dict) -> dict:
-    return _passive.payload_of(data)
+    return _passive.payload_of(data, COUNT)
 
 
 def work(payload: dict, ctx) -> dict:
@@ -31,11 +35,6 @@ def work(payload: dict, ctx) -> dict:
         done = count
         outputs.append({"values": _passive.read_values(agent, ctx, states)})
     return {"checkpoints": outputs}
-
-
-def label(position, checkpoint):
-    n = checkpoint[COUNT]
-    return f"after {n} episode{'s' if n != 1 else ''}"
 
 
 def simulate(data: dict, count: int, use_returns: bool) -> dict:
@@ -76,4 +75,4 @@ def skeleton(data: dict) -> dict:
 
 
 def generate(data: dict, run) -> dict:
-    return _passive.generate(data, run)
+    return _passive.generate(data, run, COUNT)

@@ -15,11 +15,15 @@ from autograder.protocol import decode_state, encode_number
 
 MODULE = _passive.MODULE
 COUNT = "after_episodes"
-check = _passive.check
+label = _passive.labeller(COUNT)
+
+
+def check(data: dict, where: str) -> None:
+    _passive.check(data, where, COUNT)
 
 
 def payload(data: dict) -> dict:
-    return _passive.payload_of(data)
+    return _passive.payload_of(data, COUNT)
 
 
 def work(payload: dict, ctx) -> dict:
@@ -70,11 +74,6 @@ def work(payload: dict, ctx) -> dict:
             values = _passive.read_values(agent, ctx, _passive.states_of(episodes[:count]))
         outputs.append({"model": model, "values": values})
     return {"checkpoints": outputs}
-
-
-def label(position, checkpoint):
-    n = checkpoint[COUNT]
-    return f"after {n} episode{'s' if n != 1 else ''}"
 
 
 def simulate(data: dict, count: int, normalize: str) -> dict:
@@ -132,4 +131,4 @@ def skeleton(data: dict) -> dict:
 
 
 def generate(data: dict, run) -> dict:
-    return _passive.generate(data, run, extra=("model", "values"))
+    return _passive.generate(data, run, COUNT, extra=("model", "values"))

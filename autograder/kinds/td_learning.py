@@ -10,11 +10,15 @@ from autograder.protocol import decode_state
 
 MODULE = _passive.MODULE
 COUNT = "after"
-check = _passive.check
+label = _passive.labeller(COUNT)
+
+
+def check(data: dict, where: str) -> None:
+    _passive.check(data, where, COUNT)
 
 
 def payload(data: dict) -> dict:
-    return _passive.payload_of(data)
+    return _passive.payload_of(data, COUNT)
 
 
 def initial(agent_spec: dict) -> dict:
@@ -42,11 +46,6 @@ def work(payload: dict, ctx) -> dict:
         done = count
         outputs.append({"values": _passive.read_values(agent, ctx, states)})
     return {"checkpoints": outputs}
-
-
-def label(position, checkpoint):
-    n = checkpoint[COUNT]
-    return f"after {n} update{'s' if n != 1 else ''}"
 
 
 def simulate(data: dict, count: int, learn_about: str) -> dict:
@@ -83,4 +82,4 @@ def skeleton(data: dict) -> dict:
 
 
 def generate(data: dict, run) -> dict:
-    return _passive.generate(data, run)
+    return _passive.generate(data, run, COUNT)
