@@ -250,11 +250,8 @@ def _grade(args) -> int:
     )
     text.write(f"Grading {shown(student_dir)}")
     text.write()
-    from autograder.worker import Limits, platform_note
+    from autograder.worker import Limits
 
-    note = platform_note()
-    if note:
-        text.write(f"note: {note}")
     limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
     options = grading.Options(
         agent_dir=student_dir,

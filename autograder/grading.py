@@ -140,9 +140,10 @@ def grade(questions: list[Question], options: Options, on_question=None) -> Repo
     session = Session(options)
     try:
         results = _grade_all(questions, session, on_question)
+        note = session.worker.note()
     finally:
         session.close()
-    return Report(results, time.perf_counter() - started)
+    return Report(results, time.perf_counter() - started, [note] if note else [])
 
 
 def _grade_all(questions, session, on_question) -> list[QuestionResult]:

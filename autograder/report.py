@@ -57,6 +57,9 @@ class TextReport:
         self.write()
 
     def total(self, report: Report) -> None:
+        for note in report.notes:
+            self.write(f"note: {note}")
+            self.write()
         self.write("Summary")
         width = max([len("total")] + [len(q.id) for q in report.questions])
         for q in report.questions:
@@ -70,6 +73,7 @@ def as_json(report: Report) -> dict:
         "score": report.score,
         "max_score": report.max_score,
         "duration_s": round(report.duration_s, 4),
+        "notes": list(report.notes),
         "questions": [
             {
                 "id": q.id,
@@ -190,10 +194,13 @@ def as_gradescope(report: Report, visibility: str = "visible") -> dict:
                 }
             )
     summary = ", ".join(f"{q.id} {points(q.score)}/{points(q.max_score)}" for q in report.questions)
+    output = f"rlgrade: {points(report.score)}/{points(report.max_score)} ({summary})"
+    for note in report.notes:
+        output += f"\nnote: {note}"
     return {
         "score": round(report.score, 6),
         "execution_time": round(report.duration_s, 3),
-        "output": f"rlgrade: {points(report.score)}/{points(report.max_score)} ({summary})",
+        "output": output,
         "visibility": visibility,
         "stdout_visibility": "hidden",
         "tests": tests,
@@ -228,6 +235,7 @@ def as_html(report: Report) -> str:
         "img{max-width:100%;border:1px solid #ddd;margin:.4em 0}",
         "</style></head><body>",
         f"<h1>rlgrade: {esc(points(report.score))} / {esc(points(report.max_score))}</h1>",
+        "".join(f"<p class='note'>note: {esc(note)}</p>" for note in report.notes),
         f"<p>graded in {report.duration_s:.2f} s</p><table><tr><th>question</th>"
         "<th>title</th><th>score</th></tr>",
     ]

@@ -47,6 +47,7 @@ class QuestionResult:
 class Report:
     questions: list[QuestionResult]
     duration_s: float
+    notes: list[str] = field(default_factory=list)  # e.g. limits this platform lacks
 
     @property
     def score(self) -> float:

@@ -25,7 +25,7 @@ import time
 import traceback
 from dataclasses import asdict, dataclass
 
-from autograder import protocol
+from autograder import isolation, protocol
 from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
 
 OUTPUT_LIMIT = 8000  # characters of an agent's printed output kept per request
@@ -33,7 +33,7 @@ OUTPUT_LIMIT = 8000  # characters of an agent's printed output kept per request
 _BOOT = (
     "import sys; sys.path.insert(0, sys.argv[1]); "
     "from autograder.worker import serve; "
-    "serve(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5])"
+    "serve(sys.argv[2], sys.argv[3])"
 )
 
 # Modules a worker imports before it gives up its privileges (as root), so that agent
@@ -74,11 +74,12 @@ class Limits:
     processes: int = 64  # only enforced for the unprivileged worker user
     drop_to_user: str | None = "nobody"  # when the grader runs as root
 
-    def worker_user(self):
+    def worker_user(self, platform: isolation.Platform | None = None):
         """``(uid, gid)`` the worker should run as, or None."""
-        if os.name == "nt" or not hasattr(os, "geteuid") or os.geteuid() != 0:
+        platform = platform or isolation.current()
+        if platform.portable or os.name == "nt" or not hasattr(os, "geteuid"):
             return None
-        if not self.drop_to_user:
+        if os.geteuid() != 0 or not self.drop_to_user:
             return None
         import pwd
 
@@ -87,20 +88,6 @@ class Limits:
         except KeyError:
             return None
         return entry.pw_uid, entry.pw_gid
-
-
-def platform_note() -> str:
-    """What isolation this platform cannot give, in a sentence (empty when all is there)."""
-    missing = []
-    try:
-        import resource  # noqa: F401
-    except ImportError:
-        missing.append("CPU, memory and file-size limits (no 'resource' module)")
-    if os.name == "nt":
-        missing.append("killing the processes agent code starts")
-    if not missing:
-        return ""
-    return "this platform cannot enforce " + " or ".join(missing) + "; the time limit applies"
 
 
 def protect_instructor_files() -> None:
@@ -141,12 +128,17 @@ def sandbox_copy(agent_dir: str) -> str:
 class Worker:
     """A worker process for one agent folder, restarted after it fails.
 
-    As root, the worker works on a copy of the agent folder and gives up root for the
-    ``limits.drop_to_user`` account once it has loaded the framework."""
+    Requests go to the worker's stdin and responses come from its stdout, both pipes
+    that the worker moves to private descriptors before any agent code runs (its fds 0
+    and 1 then point at the null device, and what agent code prints is captured), so the
+    same channel works on every platform. As root, the worker works on a copy of the
+    agent folder and gives up root for ``limits.drop_to_user`` once it has loaded the
+    framework."""
 
     def __init__(self, agent_dir: str, limits: Limits | None = None):
         self.limits = limits or Limits()
-        self.user = self.limits.worker_user()
+        self.platform = isolation.current()
+        self.user = self.limits.worker_user(self.platform)
         self.original_dir = os.path.abspath(agent_dir)
         self._sandbox = None
         if self.user is not None and os.path.isdir(self.original_dir):
@@ -160,43 +152,60 @@ class Worker:
         self._responses = None
         self._stderr = None
         self._cpu_limit = None
+        self._job = None
+        self._watch = None
+        self.enforced: set[str] | None = None  # what the last worker said it enforces
 
     def _start(self) -> None:
-        request_read, request_write = os.pipe()
-        response_read, response_write = os.pipe()
         self._stderr = tempfile.TemporaryFile()
         settings = asdict(self.limits)
         settings["user"] = self.user
+        settings.update(self.platform.worker_settings)
         arguments = [sys.executable, "-I", "-c", _BOOT, ROOT, self.agent_dir, json.dumps(settings)]
         options = {}
-        if os.name == "nt":  # pragma: no cover - exercised on Windows only
-            import msvcrt
-
-            handles = []
-            for fd in (request_read, response_write):
-                os.set_inheritable(fd, True)
-                handles.append(str(msvcrt.get_osfhandle(fd)))
-            arguments += ["h" + handles[0], "h" + handles[1]]
-            options["close_fds"] = False
-            options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
-        else:
-            arguments += [str(request_read), str(response_write)]
-            options["pass_fds"] = (request_read, response_write)
+        if self.platform.process_groups:
             options["start_new_session"] = True
+        elif os.name == "nt":  # pragma: no cover - Windows only
+            options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
         self.process = subprocess.Popen(
             arguments,
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
             stderr=self._stderr,
             cwd=self.agent_dir,
             **options,
         )
-        os.close(request_read)
-        os.close(response_write)
-        self._requests = os.fdopen(request_write, "wb")
-        responses = os.fdopen(response_read, "rb")
+        self._job = None
+        if self.platform.job_objects:  # pragma: no cover - Windows only
+            self._job = isolation.windows_job(
+                self.process.pid, self.limits.memory_mb, self.limits.processes
+            )
+        self._watch = None
+        self.enforced = None
+        self._requests = self.process.stdin
         self._responses = queue.Queue()
-        threading.Thread(target=_pump, args=(responses, self._responses), daemon=True).start()
+        threading.Thread(
+            target=_pump, args=(self.process.stdout, self._responses), daemon=True
+        ).start()
+
+    def _granted(self, worker_says: list) -> None:
+        """Record what the new worker enforces, add what the grader enforces from outside,
+        and start watching memory where nothing else limits it."""
+        enforced = set(worker_says)
+        if self.platform.process_groups:
+            enforced.add(isolation.GROUP_KILL)
+        if self._job is not None:
+            enforced |= self._job.enforced
+        if not enforced & {isolation.ADDRESS_SPACE, isolation.JOB_MEMORY}:
+            watch = isolation.MemoryWatch(self.process.pid)
+            if watch.available and self.limits.memory_mb:
+                self._watch = watch
+                enforced.add(isolation.WATCHED_MEMORY)
+        self.enforced = enforced
+
+    def note(self) -> str:
+        """What this platform could not enforce on the worker (empty: everything)."""
+        return "" if self.enforced is None else isolation.note(self.enforced)
 
     def call(self, request: dict, timeout: float, cpu_s: float | None = None) -> dict:
         """Send one request; the worker's response, or an error response of our own."""
@@ -206,23 +215,36 @@ class Worker:
         request = dict(request, cpu_s=self._cpu_limit)
         try:
             protocol.send(self._requests, request)
-        except (BrokenPipeError, OSError):
+        except (BrokenPipeError, OSError, ValueError):
             return self._died()
-        try:
-            response = self._responses.get(timeout=timeout)
-        except queue.Empty:
-            self.stop()
-            return {
-                "ok": False,
-                "error": {
-                    "class": "timeout",
-                    "message": f"no answer within the time limit of {timeout:g} s "
+        deadline = time.monotonic() + timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                self.stop()
+                return _error(
+                    "timeout",
+                    f"no answer within the time limit of {timeout:g} s "
                     "(an endless loop, or far too slow)",
-                },
-            }
-        if response is None:
-            return self._died()
-        return response
+                )
+            try:
+                wait = remaining if self._watch is None else min(remaining, self._watch.every)
+                response = self._responses.get(timeout=wait)
+            except queue.Empty:
+                if self._watch is not None and self._watch.over(self.limits.memory_mb << 20):
+                    self.stop()
+                    return _error(
+                        "memory_limit",
+                        f"the agent used more than the memory limit of {self.limits.memory_mb}"
+                        " MB (the grader stopped it)",
+                    )
+                continue
+            if response is None:
+                return self._died()
+            if "hello" in response:
+                self._granted(response.get("enforced", []))
+                continue
+            return response
 
     def _died(self) -> dict:
         code = None
@@ -236,27 +258,19 @@ class Worker:
         self.stop()
         name = _signal_name(code)
         if name == "SIGXCPU":
-            return {
-                "ok": False,
-                "error": {
-                    "class": "cpu_limit",
-                    "message": "the agent used more than the CPU time limit of "
-                    f"{self._cpu_limit:g} s",
-                },
-            }
+            return _error(
+                "cpu_limit",
+                f"the agent used more than the CPU time limit of {self._cpu_limit:g} s",
+            )
         if name == "SIGXFSZ":
-            return {
-                "ok": False,
-                "error": {
-                    "class": "file_limit",
-                    "message": f"the agent wrote more than the file size limit of "
-                    f"{self.limits.file_mb} MB",
-                },
-            }
+            return _error(
+                "file_limit",
+                f"the agent wrote more than the file size limit of {self.limits.file_mb} MB",
+            )
         message = f"the agent's process ended during the test ({detail})"
         if tail:
             message += f"; its last words: {tail[-300:]}"
-        return {"ok": False, "error": {"class": "worker_died", "message": message}}
+        return _error("worker_died", message)
 
     def _stderr_tail(self) -> str:
         if self._stderr is None:
@@ -272,7 +286,11 @@ class Worker:
     def stop(self) -> None:
         process, self.process = self.process, None
         if process is not None and process.poll() is None:
-            _kill(process)
+            _kill(process, self.platform)
+        job, self._job = self._job, None
+        if job is not None:  # pragma: no cover - Windows only
+            job.close()
+        self._watch = None
         for stream in (self._requests, self._stderr):
             if stream is not None:
                 try:
@@ -296,6 +314,10 @@ class Worker:
         self.close()
 
 
+def _error(error_class: str, message: str) -> dict:
+    return {"ok": False, "error": {"class": error_class, "message": message}}
+
+
 def _pump(stream, sink: queue.Queue) -> None:
     try:
         while True:
@@ -306,16 +328,16 @@ def _pump(stream, sink: queue.Queue) -> None:
         stream.close()
 
 
-def _kill(process) -> None:
-    if os.name == "nt":  # pragma: no cover
-        process.kill()
-    else:
+def _kill(process, platform: isolation.Platform) -> None:
+    if platform.process_groups:
         import signal
 
         try:
             os.killpg(process.pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             process.kill()
+    else:
+        process.kill()
     try:
         process.wait(timeout=5)
     except subprocess.TimeoutExpired:  # pragma: no cover
@@ -344,6 +366,9 @@ def _exit_description(code) -> str:
         except ValueError:
             name = f"signal {-code}"
         return f"killed by {name}"
+    status = isolation.WINDOWS_EXIT_CODES.get(code & 0xFFFFFFFF)
+    if status is not None:
+        return f"exit code {code & 0xFFFFFFFF:#010x}: {status}"
     return f"exit code {code}"
 
 
@@ -434,23 +459,38 @@ class Context:
         return result
 
 
-def _apply_limits(settings: dict) -> None:
-    """Memory and file-size limits for the whole worker; then, as root, give up root."""
+_PORTABLE = False  # set by serve(): use only what Windows offers (no resource limits)
+
+
+def _resource_module():
+    if _PORTABLE:
+        return None
     try:
         import resource
     except ImportError:
-        resource = None
+        return None
+    return resource
+
+
+def _apply_limits(settings: dict) -> list[str]:
+    """Memory and file-size limits for the whole worker; then, as root, give up root.
+    Returns the names of the limits that took (see :mod:`autograder.isolation`)."""
+    enforced = []
+    resource = _resource_module()
     if resource is not None:
-        for name, value in (
-            ("RLIMIT_AS", settings["memory_mb"]),
-            ("RLIMIT_FSIZE", settings["file_mb"]),
-        ):
+        wanted = [(isolation.FILE_SIZE, "RLIMIT_FSIZE", settings["file_mb"])]
+        if sys.platform != "darwin":  # macOS does not enforce an address-space limit
+            wanted.append((isolation.ADDRESS_SPACE, "RLIMIT_AS", settings["memory_mb"]))
+        for label, name, value in wanted:
             if hasattr(resource, name) and value:
                 limit = int(value) * 1024 * 1024
                 try:
                     resource.setrlimit(getattr(resource, name), (limit, limit))
+                    enforced.append(label)
                 except (ValueError, OSError):
                     pass
+        if hasattr(resource, "RLIMIT_CPU"):
+            enforced.append(isolation.CPU_TIME)
     user = settings.get("user")
     if user is not None:
         import importlib
@@ -468,20 +508,21 @@ def _apply_limits(settings: dict) -> None:
         os.setgroups([])
         os.setgid(gid)
         os.setuid(uid)
+        enforced.append(isolation.OTHER_USER)
         if resource is not None and hasattr(resource, "RLIMIT_NPROC"):
             count = int(settings["processes"])
             resource.setrlimit(resource.RLIMIT_NPROC, (count, count))
+            enforced.append(isolation.PROCESS_COUNT)
+    return enforced
 
 
 def _limit_cpu(seconds) -> None:
     """Allow ``seconds`` more CPU time from now (SIGXCPU ends the worker after that)."""
-    if not seconds:
+    resource = _resource_module()
+    if not seconds or resource is None:
         return
-    try:
-        import math
-        import resource
-    except ImportError:
-        return
+    import math
+
     used = sum(os.times()[:2])
     soft = int(math.ceil(used + seconds))
     try:
@@ -490,14 +531,32 @@ def _limit_cpu(seconds) -> None:
         pass
 
 
-def serve(agent_dir: str, settings_json: str, request_fd: str, response_fd: str) -> None:
-    requests = _open_fd(request_fd, "rb")
-    responses = _open_fd(response_fd, "wb")
+def _take_channel():
+    """The grader's pipes arrive as stdin and stdout. Move them to private descriptors
+    (not inherited by processes agent code starts) and point fds 0 and 1 at the null
+    device, so that nothing agent code prints or reads can touch the channel."""
+    request_fd = os.dup(0)
+    response_fd = os.dup(1)
+    null = os.open(os.devnull, os.O_RDWR)
+    os.dup2(null, 0)
+    os.dup2(null, 1)
+    os.close(null)
+    if os.name == "nt":  # pragma: no cover - no newline translation on the channel
+        import msvcrt
+
+        for fd in (request_fd, response_fd):
+            msvcrt.setmode(fd, os.O_BINARY)
     sys.stdin = None
+    return os.fdopen(request_fd, "rb"), os.fdopen(response_fd, "wb")
+
+
+def serve(agent_dir: str, settings_json: str) -> None:
+    requests, responses = _take_channel()
     settings = json.loads(settings_json)
-    global OUTPUT_LIMIT
+    global OUTPUT_LIMIT, _PORTABLE
     OUTPUT_LIMIT = int(settings.get("output_chars", OUTPUT_LIMIT))
-    _apply_limits(settings)
+    _PORTABLE = bool(settings.get("portable"))
+    protocol.send(responses, {"hello": True, "enforced": _apply_limits(settings)})
     context = Context(agent_dir)
     while True:
         try:
@@ -518,14 +577,6 @@ def serve(agent_dir: str, settings_json: str, request_fd: str, response_fd: str)
         response["output"] = capture.text()
         response["duration_s"] = time.perf_counter() - started
         protocol.send(responses, response)
-
-
-def _open_fd(text: str, mode: str):
-    if text.startswith("h"):  # pragma: no cover - Windows handles
-        import msvcrt
-
-        return os.fdopen(msvcrt.open_osfhandle(int(text[1:]), 0), mode)
-    return os.fdopen(int(text), mode)
 
 
 def _run(request: dict, context: Context):

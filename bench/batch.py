@@ -20,7 +20,7 @@ if __name__ == "__main__":
         wrong = os.path.join(scratch, "wrong")
         shutil.copytree(os.path.join(ROOT, "reference"), wrong)
         file, source = variant("vi_buggy", "in_place")
-        with open(os.path.join(wrong, file), "w") as handle:
+        with open(os.path.join(wrong, file), "w", encoding="utf-8") as handle:
             handle.write(source)
         sources = [os.path.join(ROOT, "reference"), wrong, os.path.join(ROOT, "student")]
         subs = os.path.join(scratch, "subs")

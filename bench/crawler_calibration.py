@@ -28,7 +28,7 @@ if __name__ == "__main__":
         os.path.join(folder, name) for name in os.listdir(folder) if "live" in name
     )
     for path in files:
-        with open(path) as handle:
+        with open(path, encoding="utf-8") as handle:
             data = json.load(handle)
         backwards = data["environment"].get("invert_reward", False)
         print(

@@ -72,7 +72,7 @@ if __name__ == "__main__":
         if "live" in name
     )
     for path in files:
-        with open(path) as handle:
+        with open(path, encoding="utf-8") as handle:
             data = json.load(handle)
         print(f"{os.path.basename(path)}: {data['episodes']} episodes, {seeds} seeds")
         for name, row in calibrate(data, seeds).items():

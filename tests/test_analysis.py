@@ -56,13 +56,15 @@ def test_wrong_answers_say_what_the_policy_did(cli, tmp_path):
 
 
 def test_right_answers_pass(cli, tmp_path):
-    with open(os.path.join(ROOT, "reference", "analysis.py")) as handle:
+    with open(os.path.join(ROOT, "reference", "analysis.py"), encoding="utf-8") as handle:
         tests, report = graded(cli, tmp_path, handle.read())
     assert all(t["passed"] for t in tests.values())
 
 
 def test_the_impossible_answer_is_not_stored_in_plain_text():
-    with open(os.path.join(ROOT, "test_cases", "q8", "01-bridge-learning.json")) as handle:
+    with open(
+        os.path.join(ROOT, "test_cases", "q8", "01-bridge-learning.json"), encoding="utf-8"
+    ) as handle:
         text = handle.read()
     assert "not possible" not in text.lower()
     assert json.loads(text)["not_possible_sha256"]

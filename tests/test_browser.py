@@ -232,7 +232,7 @@ def test_the_html_report_opens_from_disk_with_its_pictures(cli, tmp_path, vi_in_
     drawn = dom(report, tmp_path)
     assert drawn.count('class="fail"') >= 3 and drawn.count('class="pass"') >= 1
     assert drawn.count("data:image/png;base64,") == 1
-    assert "http" not in open(report).read().replace("http://www.w3.org", "")
+    assert "http" not in open(report, encoding="utf-8").read().replace("http://www.w3.org", "")
 
 
 def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path, vi_in_place):

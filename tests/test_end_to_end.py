@@ -135,7 +135,9 @@ def test_a_missing_file_says_file_not_found(cli, tmp_path):
 
 
 def test_questions_whose_file_is_missing_fail_and_the_others_are_graded(cli, tmp_path):
-    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = open(
+        os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py"), encoding="utf-8"
+    ).read()
     folder = student_folder(tmp_path, source)  # no qlearningAgents.py
     result = cli("--student-dir", folder, "--json", "-")
     assert result.returncode == 1
@@ -157,7 +159,9 @@ def test_questions_whose_file_is_missing_fail_and_the_others_are_graded(cli, tmp
 
 
 def test_an_exception_in_student_code_shows_the_student_frames(cli, tmp_path):
-    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = open(
+        os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py"), encoding="utf-8"
+    ).read()
     source = source.replace("        total = 0\n", "        total = 0\n        1 / 0\n")
     folder = student_folder(tmp_path, source)
     result = cli("--student-dir", folder, "-q", "q1", "--json", "-")
@@ -216,7 +220,7 @@ def write_question(folder, tests: dict):
 
 
 def book_test():
-    with open(os.path.join(Q1, "05-book-grid.json")) as handle:
+    with open(os.path.join(Q1, "05-book-grid.json"), encoding="utf-8") as handle:
         return json.load(handle)
 
 
@@ -270,7 +274,9 @@ def test_a_malformed_question_file_is_named(cli, tmp_path):
 
 
 def test_an_endless_loop_times_out_and_grading_goes_on(cli, tmp_path):
-    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = open(
+        os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py"), encoding="utf-8"
+    ).read()
     source = source.replace(
         "    def runValueIteration(self):\n",
         "    def runValueIteration(self):\n        while self.iterations == 3:\n            pass\n",
@@ -286,7 +292,9 @@ def test_an_endless_loop_times_out_and_grading_goes_on(cli, tmp_path):
 
 
 def test_a_worker_that_exits_fails_the_test_and_grading_goes_on(cli, tmp_path):
-    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = open(
+        os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py"), encoding="utf-8"
+    ).read()
     source = source.replace(
         "    def runValueIteration(self):\n",
         "    def runValueIteration(self):\n        import os\n"

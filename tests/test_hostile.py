@@ -24,7 +24,7 @@ QVAL = "        total = 0\n"
 
 
 def vi_source():
-    with open(os.path.join(SOLUTION, "valueIterationAgents.py")) as handle:
+    with open(os.path.join(SOLUTION, "valueIterationAgents.py"), encoding="utf-8") as handle:
         return handle.read()
 
 
@@ -56,7 +56,7 @@ def snapshot():
     return seen
 
 
-def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0):
+def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0, env=None):
     report = tmp_path / "out" / "report.json"
     gradescope = tmp_path / "out" / "results.json"
     report.parent.mkdir(exist_ok=True)
@@ -83,6 +83,7 @@ def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0):
         text=True,
         timeout=120,
         cwd=tmp_path,
+        env=env,
     )
     elapsed = time.perf_counter() - started
     assert snapshot() == before, "the attack changed the project's files"

@@ -97,7 +97,7 @@ def test_batch_grades_every_submission_and_resumes(cli, tmp_path, vi_in_place):
     gradebook = tmp_path / "grades.csv"
     result = cli("batch", subs, "--csv", gradebook, "-j", "2", "-q", "q1,q6", module="autograder")
     assert result.returncode == 0, result.stderr
-    with open(gradebook, newline="") as handle:
+    with open(gradebook, encoding="utf-8", newline="") as handle:
         rows = {row["submission"]: row for row in csv.DictReader(handle)}
     assert set(rows) == {"alice", "bob", "carol", "dave", "empty", "erin", "frank"}
     assert rows["alice"]["total"] == rows["erin"]["total"] == "12"

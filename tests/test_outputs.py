@@ -87,7 +87,7 @@ def test_hidden_tests_differ_from_seed_to_seed_and_catch_a_hard_coded_answer(cli
     stored = {}
     for name in sorted(os.listdir(os.path.join(ROOT, "test_cases", "q1"))):
         if name.startswith("0"):
-            with open(os.path.join(ROOT, "test_cases", "q1", name)) as handle:
+            with open(os.path.join(ROOT, "test_cases", "q1", name), encoding="utf-8") as handle:
                 data = json.load(handle)
             key = (
                 tuple(data["environment"]["grid"]),
@@ -100,7 +100,9 @@ def test_hidden_tests_differ_from_seed_to_seed_and_catch_a_hard_coded_answer(cli
             }
     folder = tmp_path / "cheat"
     folder.mkdir()
-    source = open(os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py")).read()
+    source = open(
+        os.path.join(FIXTURES, "classic_solution", "valueIterationAgents.py"), encoding="utf-8"
+    ).read()
     source = source.replace(
         "    def getValue(self, state):\n        return self.values[state]\n",
         "    def getValue(self, state):\n"
@@ -161,7 +163,7 @@ def run_package(package, tmp_path, files: dict):
 
 def test_the_package_grades_a_correct_submission(package, tmp_path):
     files = {
-        name: open(os.path.join(FIXTURES, "classic_solution", name)).read()
+        name: open(os.path.join(FIXTURES, "classic_solution", name), encoding="utf-8").read()
         for name in ("valueIterationAgents.py", "qlearningAgents.py", "analysis.py")
     }
     results = run_package(package, tmp_path, files)

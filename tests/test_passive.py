@@ -14,7 +14,7 @@ CASES = os.path.join(ROOT, "test_cases")
 
 
 def last_values(question, name, position=-1):
-    with open(os.path.join(CASES, question, name)) as handle:
+    with open(os.path.join(CASES, question, name), encoding="utf-8") as handle:
         data = json.load(handle)
     checkpoint = data["checkpoints"][position]
     return {e["state"]: e["value"] for e in checkpoint.get("values", [])}, checkpoint

@@ -45,7 +45,7 @@ def as_state(value):
 
 
 def test_the_lecture_example_is_in_the_test_file():
-    with open(os.path.join(Q6, "01-lecture-corridor.json")) as handle:
+    with open(os.path.join(Q6, "01-lecture-corridor.json"), encoding="utf-8") as handle:
         data = json.load(handle)
     table = {
         cp["after"]: {(as_state(e["state"]), e["action"]): e["value"] for e in cp["qvalues"]}
@@ -110,7 +110,7 @@ def test_the_bounds_hold_the_stated_probability():
     from autograder.stats import binomial_bounds, tail_probability
 
     for name in ("01-explore-book-grid.json", "02-explore-discount-grid.json"):
-        with open(os.path.join(Q7, name)) as handle:
+        with open(os.path.join(Q7, name), encoding="utf-8") as handle:
             data = json.load(handle)
         bounds = data["bounds"]
         n = data["calls_per_state"] * len(data["states"])

@@ -24,7 +24,7 @@ NAMES = sorted(name[:-5] for name in os.listdir(SCHEMA_DIR) if name.endswith(".j
 def registry():
     resources = []
     for name in NAMES:
-        with open(os.path.join(SCHEMA_DIR, f"{name}.json")) as handle:
+        with open(os.path.join(SCHEMA_DIR, f"{name}.json"), encoding="utf-8") as handle:
             document = json.load(handle)
         resources.append((f"{name}.json", Resource.from_contents(document)))
     return Registry().with_resources(resources)
@@ -43,7 +43,7 @@ def test_schemas_are_valid_json_schema(name):
 def stored_tests():
     folder = os.path.join(ROOT, "test_cases", "q1")
     for name in sorted(os.listdir(folder)):
-        with open(os.path.join(folder, name)) as handle:
+        with open(os.path.join(folder, name), encoding="utf-8") as handle:
             yield name, json.load(handle)
 
 
@@ -55,7 +55,9 @@ def test_stored_files_are_valid_for_both(name, document):
 
 
 def small_test():
-    with open(os.path.join(ROOT, "test_cases", "q1", "01-tiny-column.json")) as handle:
+    with open(
+        os.path.join(ROOT, "test_cases", "q1", "01-tiny-column.json"), encoding="utf-8"
+    ) as handle:
         data = json.load(handle)
     data["checkpoints"] = data["checkpoints"][:2]
     return data

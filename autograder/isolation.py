@@ -1,0 +1,272 @@
+"""What the operating system lets the grader enforce on a worker, platform by platform.
+
+POSIX (Linux, macOS): the worker sets resource limits on itself (address space, CPU
+time, file size and, as another user, processes), runs in a session of its own that is
+killed as one group, and as root becomes an unprivileged user. Windows has none of
+these: there a job object holds the worker and everything it starts, kills them
+together, and caps memory and processes. Where the address space cannot be limited
+(macOS ignores it, and a Windows job may be refused) the grader watches the worker's
+resident memory from outside. The worker says at start-up which limits it set, so the
+note a report carries says what was enforced, not what was hoped for.
+
+``RLGRADE_PORTABLE_WORKER=1`` makes a POSIX grader use only what Windows offers without
+a job object: no resource limits, no process group, no other user, the memory watchdog.
+The test suite grades through that path on Linux, so the code Windows runs is the code
+the suite runs, except the job object's few calls.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+PORTABLE_ENV = "RLGRADE_PORTABLE_WORKER"
+
+# The names of limits, as the worker reports them and notes show them.
+ADDRESS_SPACE = "address space"
+CPU_TIME = "CPU time"
+FILE_SIZE = "file size"
+PROCESS_COUNT = "process count"
+OTHER_USER = "another user"
+GROUP_KILL = "killing what agent code starts"
+JOB_MEMORY = "job memory"
+WATCHED_MEMORY = "watched memory"
+
+
+@dataclass(frozen=True)
+class Platform:
+    """What the grader may try here (the worker reports what actually took)."""
+
+    portable: bool  # behave as on Windows without a job object (for tests)
+    process_groups: bool  # start the worker in a session of its own; kill the group
+    job_objects: bool  # Windows: a job object per worker
+
+    @property
+    def worker_settings(self) -> dict:
+        return {"portable": self.portable}
+
+
+def current() -> Platform:
+    portable = os.environ.get(PORTABLE_ENV, "") not in ("", "0")
+    posix = os.name == "posix" and not portable
+    return Platform(
+        portable=portable,
+        process_groups=posix and hasattr(os, "killpg") and hasattr(os, "setsid"),
+        job_objects=os.name == "nt" and not portable,
+    )
+
+
+def note(enforced: set[str]) -> str:
+    """One sentence on what could not be enforced (empty when nothing is missing)."""
+    missing = []
+    if not enforced & {ADDRESS_SPACE, JOB_MEMORY, WATCHED_MEMORY}:
+        missing.append("a memory limit")
+    if CPU_TIME not in enforced:
+        missing.append("a CPU-time limit")
+    if FILE_SIZE not in enforced:
+        missing.append("a file-size limit")
+    if GROUP_KILL not in enforced:
+        missing.append("stopping the processes agent code starts")
+    if not missing:
+        return ""
+    text = "this platform cannot enforce " + ", ".join(missing[:-1])
+    text += (" or " if len(missing) > 1 else "") + missing[-1]
+    text += "; the wall-clock time limit applies"
+    if WATCHED_MEMORY in enforced:
+        text += ", and the grader watches the worker's memory"
+    return text
+
+
+# ----------------------------------------------------------------------------------
+# The memory watchdog: the worker's resident memory, read from outside.
+# ----------------------------------------------------------------------------------
+class MemoryWatch:
+    """Reads a process's resident memory in bytes, no more often than ``every`` seconds."""
+
+    def __init__(self, pid: int, every: float = 0.05):
+        self.pid = pid
+        self.every = every
+        self._last = 0.0
+        self._reader = _reader()
+
+    @property
+    def available(self) -> bool:
+        return self._reader is not None
+
+    def over(self, limit_bytes: int) -> bool:
+        now = time.monotonic()
+        if self._reader is None or now - self._last < self.every:
+            return False
+        self._last = now
+        used = self._reader(self.pid)
+        return used is not None and used > limit_bytes
+
+
+def _reader():
+    if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
+        return _linux_resident
+    if sys.platform == "darwin":
+        return _ps_resident
+    return None
+
+
+def _linux_resident(pid: int):
+    try:
+        with open(f"/proc/{pid}/statm", encoding="ascii") as handle:
+            return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _ps_resident(pid: int):  # pragma: no cover - macOS
+    try:
+        out = subprocess.run(
+            ["ps", "-o", "rss=", "-p", str(pid)], capture_output=True, text=True, timeout=2
+        ).stdout
+        return int(out.strip()) * 1024
+    except (OSError, ValueError, subprocess.SubprocessError):
+        return None
+
+
+# ----------------------------------------------------------------------------------
+# Windows job objects (ctypes; the layouts are checked against the documented sizes).
+# ----------------------------------------------------------------------------------
+class _BasicLimits(ctypes.Structure):
+    _fields_ = [
+        ("PerProcessUserTimeLimit", ctypes.c_int64),
+        ("PerJobUserTimeLimit", ctypes.c_int64),
+        ("LimitFlags", ctypes.c_uint32),
+        ("MinimumWorkingSetSize", ctypes.c_size_t),
+        ("MaximumWorkingSetSize", ctypes.c_size_t),
+        ("ActiveProcessLimit", ctypes.c_uint32),
+        ("Affinity", ctypes.c_size_t),
+        ("PriorityClass", ctypes.c_uint32),
+        ("SchedulingClass", ctypes.c_uint32),
+    ]
+
+
+class _IoCounters(ctypes.Structure):
+    _fields_ = [
+        (name, ctypes.c_uint64)
+        for name in (
+            "ReadOperationCount",
+            "WriteOperationCount",
+            "OtherOperationCount",
+            "ReadTransferCount",
+            "WriteTransferCount",
+            "OtherTransferCount",
+        )
+    ]
+
+
+class _ExtendedLimits(ctypes.Structure):
+    _fields_ = [
+        ("BasicLimitInformation", _BasicLimits),
+        ("IoInfo", _IoCounters),
+        ("ProcessMemoryLimit", ctypes.c_size_t),
+        ("JobMemoryLimit", ctypes.c_size_t),
+        ("PeakProcessMemoryUsed", ctypes.c_size_t),
+        ("PeakJobMemoryUsed", ctypes.c_size_t),
+    ]
+
+
+JOB_OBJECT_LIMIT_ACTIVE_PROCESS = 0x0008
+JOB_OBJECT_LIMIT_PROCESS_MEMORY = 0x0100
+JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE = 0x2000
+JOB_OBJECT_EXTENDED_LIMIT_INFORMATION = 9  # JOBOBJECTINFOCLASS
+PROCESS_SET_QUOTA = 0x0100
+PROCESS_TERMINATE = 0x0001
+
+
+class Job:
+    """A Windows job object holding one worker: closing it ends every process in it."""
+
+    def __init__(self, kernel32, handle):
+        self._kernel32 = kernel32
+        self.handle = handle
+        self.enforced = {GROUP_KILL, JOB_MEMORY, PROCESS_COUNT}
+
+    def close(self) -> None:
+        handle, self.handle = self.handle, None
+        if handle:
+            self._kernel32.TerminateJobObject(handle, 1)
+            self._kernel32.CloseHandle(handle)
+
+
+def windows_job(pid: int, memory_mb: int, processes: int, kernel32=None):
+    """Put process ``pid`` into a new job object that kills everything in it when closed
+    and caps each process's committed memory and the number of processes; None when any
+    step is refused (grading goes on with what the platform has)."""
+    try:
+        if kernel32 is None:  # pragma: no cover - Windows only
+            kernel32 = _kernel32()
+        job = kernel32.CreateJobObjectW(None, None)
+        if not job:
+            return None
+        limits = _ExtendedLimits()
+        flags = JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE
+        if processes:
+            flags |= JOB_OBJECT_LIMIT_ACTIVE_PROCESS
+            limits.BasicLimitInformation.ActiveProcessLimit = int(processes)
+        if memory_mb:
+            flags |= JOB_OBJECT_LIMIT_PROCESS_MEMORY
+            limits.ProcessMemoryLimit = int(memory_mb) * 1024 * 1024
+        limits.BasicLimitInformation.LimitFlags = flags
+        process = None
+        try:
+            ok = kernel32.SetInformationJobObject(
+                job,
+                JOB_OBJECT_EXTENDED_LIMIT_INFORMATION,
+                ctypes.byref(limits),
+                ctypes.sizeof(limits),
+            )
+            if ok:
+                process = kernel32.OpenProcess(PROCESS_SET_QUOTA | PROCESS_TERMINATE, False, pid)
+                ok = bool(process) and kernel32.AssignProcessToJobObject(job, process)
+        finally:
+            if process:
+                kernel32.CloseHandle(process)
+        if not ok:
+            kernel32.CloseHandle(job)
+            return None
+        return Job(kernel32, job)
+    except (OSError, AttributeError, TypeError, ValueError):
+        return None
+
+
+def _kernel32():  # pragma: no cover - Windows only
+    from ctypes import wintypes
+
+    kernel32 = ctypes.WinDLL("kernel32", use_last_error=True)
+    kernel32.CreateJobObjectW.argtypes = (ctypes.c_void_p, wintypes.LPCWSTR)
+    kernel32.CreateJobObjectW.restype = wintypes.HANDLE
+    kernel32.SetInformationJobObject.argtypes = (
+        wintypes.HANDLE,
+        ctypes.c_int,
+        ctypes.c_void_p,
+        wintypes.DWORD,
+    )
+    kernel32.SetInformationJobObject.restype = wintypes.BOOL
+    kernel32.OpenProcess.argtypes = (wintypes.DWORD, wintypes.BOOL, wintypes.DWORD)
+    kernel32.OpenProcess.restype = wintypes.HANDLE
+    kernel32.AssignProcessToJobObject.argtypes = (wintypes.HANDLE, wintypes.HANDLE)
+    kernel32.AssignProcessToJobObject.restype = wintypes.BOOL
+    kernel32.TerminateJobObject.argtypes = (wintypes.HANDLE, wintypes.UINT)
+    kernel32.TerminateJobObject.restype = wintypes.BOOL
+    kernel32.CloseHandle.argtypes = (wintypes.HANDLE,)
+    kernel32.CloseHandle.restype = wintypes.BOOL
+    return kernel32
+
+
+# Windows ends processes with NTSTATUS codes rather than signals.
+WINDOWS_EXIT_CODES = {
+    0xC0000005: "an access violation",
+    0xC00000FD: "a stack overflow",
+    0xC0000017: "running out of memory",
+    0xC0000409: "a fast-fail abort",
+    0xC000013A: "Ctrl+C",
+}

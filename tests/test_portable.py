@@ -1,0 +1,241 @@
+"""The worker on a platform without ``resource``, process groups or another user, as on
+Windows. ``RLGRADE_PORTABLE_WORKER=1`` makes this Linux grader take that path (the same
+channel, kill and limits code Windows runs, less the job object), so these tests grade
+the way a Windows laptop would and check that the report says what was not enforced.
+The job object itself is checked against a stand-in for kernel32 and the documented
+structure sizes."""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from autograder import isolation, worker
+
+from .conftest import ROOT, run_cli
+from .test_hostile import QVAL, RUN, at_top, attack, grade, insert_after
+
+PORTABLE = dict(os.environ, **{isolation.PORTABLE_ENV: "1"})
+MISSING = "this platform cannot enforce a CPU-time limit, a file-size limit or stopping"
+
+
+def test_the_reference_gets_full_marks_and_the_report_says_what_is_missing(tmp_path):
+    report, gradescope = tmp_path / "r.json", tmp_path / "results.json"
+    command = [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir"]
+    result = subprocess.run(
+        command
+        + [os.path.join(ROOT, "reference"), "--no-pictures", "--no-color"]
+        + ["--json", str(report), "--gradescope", str(gradescope)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=PORTABLE,
+    )
+    assert result.returncode == 0, result.stdout[-2000:]
+    data = json.loads(report.read_text(encoding="utf-8"))
+    assert data["score"] == data["max_score"] == 51
+    assert len(data["notes"]) == 1 and data["notes"][0].startswith(MISSING)
+    assert "watches the worker's memory" in data["notes"][0]
+    assert f"note: {data['notes'][0]}" in result.stdout
+    results = json.loads(gradescope.read_text(encoding="utf-8"))
+    assert data["notes"][0] in results["output"]
+
+
+def test_a_posix_grader_enforces_everything_and_says_nothing(tmp_path):
+    result = run_cli("--student-dir", os.path.join(ROOT, "reference"), "-q", "q1", "--json", "-")
+    assert result.returncode == 0
+    assert json.loads(result.stdout)["notes"] == []
+    assert "note:" not in result.stderr
+
+
+PORTABLE_CASES = {
+    "endless loop in a method": (
+        insert_after(RUN, "        while True:\n            pass\n"),
+        "no answer within the time limit of 1 s",
+    ),
+    "sys.exit(0) at import": (at_top("import sys\nsys.exit(0)\n"), "called sys.exit(0)"),
+    "os._exit(0) in a test": (
+        insert_after(RUN, "        import os\n        os._exit(0)\n"),
+        "process ended during the test (exit code 0)",
+    ),
+    "a BaseException subclass": (
+        insert_after(
+            RUN, "        class Boom(BaseException):\n            pass\n        raise Boom('no')\n"
+        ),
+        "Boom: no",
+    ),
+    "returning NaN": (insert_after(QVAL, "        return float('nan')\n"), "got nan"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PORTABLE_CASES))
+def test_attacks_fail_their_tests_and_grading_goes_on(tmp_path, name):
+    change, fragment = PORTABLE_CASES[name]
+    timeout = "1" if "loop" in name else "3"
+    result, messages, elapsed = grade(
+        attack(tmp_path, change), tmp_path, timeout=timeout, env=PORTABLE
+    )
+    assert result.returncode == 1
+    assert elapsed < 60
+    assert all(fragment in m for m in messages), messages
+    assert f"note: {MISSING}" in result.stdout
+
+
+def test_the_memory_watchdog_stops_a_hoarder(tmp_path):
+    code = (
+        "        hoard = []\n        while True:\n            hoard.append(bytearray(20_000_000))\n"
+    )
+    result, messages, elapsed = grade(
+        attack(tmp_path, insert_after(RUN, code)),
+        tmp_path,
+        "--memory-mb",
+        "400",
+        timeout="20",
+        env=PORTABLE,
+    )
+    assert elapsed < 60
+    assert any("more than the memory limit of 400 MB" in m for m in messages), messages
+
+
+def test_a_hundred_megabytes_of_output(tmp_path):
+    code = "        for _ in range(100):\n            print('x' * 1_000_000)\n"
+    folder = attack(tmp_path, insert_after(RUN, code + "        self.iterations = -1\n"))
+    result, messages, elapsed = grade(folder, tmp_path, timeout="20", env=PORTABLE)
+    assert "more characters of output dropped" in result.stdout
+    assert len(result.stdout) < 200_000
+
+
+GARBAGE = (
+    "import os, sys\n"
+    "os.write(1, b'\\x00\\x00\\x00\\x05{bad}')\n"
+    "sys.__stdout__.write('\\x00\\x00\\x00\\x02{}')\n"
+    "sys.__stdout__.flush()\n"
+)
+
+
+@pytest.mark.parametrize("env", [None, PORTABLE], ids=["posix", "portable"])
+def test_writing_to_the_real_stdout_cannot_reach_the_channel(tmp_path, env):
+    """The channel starts as the worker's stdout; agent code that writes frames to fd 1 or
+    sys.__stdout__, at import and during a test, writes to the null device instead."""
+    inside = "        import os\n        os.write(1, b'\\x00\\x00\\x00\\x09not json!')\n"
+    change = lambda s: GARBAGE + insert_after(RUN, inside)(s)  # noqa: E731
+    result, messages, _ = grade(attack(tmp_path, change), tmp_path, q1_score=6, env=env)
+    assert result.returncode == 0, messages
+
+
+def test_the_worker_runs_in_the_graders_session_without_process_groups(monkeypatch):
+    with worker.Worker(os.path.join(ROOT, "reference")) as posix:
+        posix._start()
+        assert os.getsid(posix.process.pid) == posix.process.pid
+    monkeypatch.setenv(isolation.PORTABLE_ENV, "1")
+    with worker.Worker(os.path.join(ROOT, "reference")) as portable:
+        portable._start()
+        assert os.getsid(portable.process.pid) == os.getsid(0)
+
+
+# -- the note --------------------------------------------------------------------------
+def test_the_note_lists_what_is_missing():
+    every = {
+        isolation.ADDRESS_SPACE,
+        isolation.CPU_TIME,
+        isolation.FILE_SIZE,
+        isolation.GROUP_KILL,
+    }
+    assert isolation.note(every) == ""
+    assert isolation.note(every - {isolation.ADDRESS_SPACE} | {isolation.JOB_MEMORY}) == ""
+    windows = {isolation.JOB_MEMORY, isolation.GROUP_KILL, isolation.PROCESS_COUNT}
+    assert isolation.note(windows) == (
+        "this platform cannot enforce a CPU-time limit or a file-size limit; "
+        "the wall-clock time limit applies"
+    )
+    assert isolation.note(set()) == (
+        "this platform cannot enforce a memory limit, a CPU-time limit, a file-size limit "
+        "or stopping the processes agent code starts; the wall-clock time limit applies"
+    )
+
+
+# -- Windows: exit codes and the job object ----------------------------------------------
+def test_windows_exit_codes_are_named():
+    assert worker._exit_description(0xC00000FD) == "exit code 0xc00000fd: a stack overflow"
+    assert worker._exit_description(3221225477).endswith("an access violation")
+    assert worker._exit_description(3) == "exit code 3"
+
+
+@pytest.mark.skipif(ctypes.sizeof(ctypes.c_void_p) != 8, reason="64-bit layouts")
+def test_job_structures_have_the_documented_64_bit_sizes():
+    # JOBOBJECT_BASIC_LIMIT_INFORMATION, IO_COUNTERS, JOBOBJECT_EXTENDED_LIMIT_INFORMATION
+    assert ctypes.sizeof(isolation._BasicLimits) == 64
+    assert ctypes.sizeof(isolation._IoCounters) == 48
+    assert ctypes.sizeof(isolation._ExtendedLimits) == 144
+    assert isolation._ExtendedLimits.ProcessMemoryLimit.offset == 112
+
+
+class FakeKernel32:
+    """Records the job-object calls and answers them as kernel32 would (or refuses one)."""
+
+    def __init__(self, refuse=None):
+        self.refuse = refuse
+        self.calls = []
+        self.limits = None
+
+    def _answer(self, name, value):
+        self.calls.append(name)
+        return 0 if name == self.refuse else value
+
+    def CreateJobObjectW(self, attributes, name):
+        return self._answer("CreateJobObjectW", 101)
+
+    def SetInformationJobObject(self, job, info_class, pointer, size):
+        assert (job, info_class) == (101, 9)
+        assert size == ctypes.sizeof(isolation._ExtendedLimits)
+        self.limits = ctypes.cast(pointer, ctypes.POINTER(isolation._ExtendedLimits)).contents
+        return self._answer("SetInformationJobObject", 1)
+
+    def OpenProcess(self, access, inherit, pid):
+        assert access & isolation.PROCESS_SET_QUOTA and access & isolation.PROCESS_TERMINATE
+        assert pid == 4242
+        return self._answer("OpenProcess", 202)
+
+    def AssignProcessToJobObject(self, job, process):
+        assert (job, process) == (101, 202)
+        return self._answer("AssignProcessToJobObject", 1)
+
+    def TerminateJobObject(self, job, code):
+        return self._answer("TerminateJobObject", 1)
+
+    def CloseHandle(self, handle):
+        self.calls.append(f"CloseHandle({handle})")
+        return 1
+
+
+def test_a_job_object_kills_on_close_and_caps_memory_and_processes():
+    kernel32 = FakeKernel32()
+    job = isolation.windows_job(4242, 512, 16, kernel32=kernel32)
+    assert job is not None and job.enforced >= {isolation.GROUP_KILL, isolation.JOB_MEMORY}
+    basic = kernel32.limits.BasicLimitInformation
+    assert basic.LimitFlags == (
+        isolation.JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE
+        | isolation.JOB_OBJECT_LIMIT_PROCESS_MEMORY
+        | isolation.JOB_OBJECT_LIMIT_ACTIVE_PROCESS
+    )
+    assert basic.ActiveProcessLimit == 16
+    assert kernel32.limits.ProcessMemoryLimit == 512 * 1024 * 1024
+    assert "CloseHandle(202)" in kernel32.calls  # the process handle is not kept
+    job.close()
+    assert kernel32.calls[-2:] == ["TerminateJobObject", "CloseHandle(101)"]
+
+
+@pytest.mark.parametrize(
+    "refused",
+    ["CreateJobObjectW", "SetInformationJobObject", "OpenProcess", "AssignProcessToJobObject"],
+)
+def test_a_refused_job_object_falls_back_without_leaking_handles(refused):
+    kernel32 = FakeKernel32(refuse=refused)
+    assert isolation.windows_job(4242, 512, 16, kernel32=kernel32) is None
+    if refused != "CreateJobObjectW":
+        assert kernel32.calls[-1] == "CloseHandle(101)"
