@@ -122,6 +122,7 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    _tolerant_streams()
     try:
         return _main(argv)
     except BrokenPipeError:  # the report was piped into head or less, which closed early
@@ -131,6 +132,19 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("rlgrade: interrupted", file=sys.stderr)
         return 130
+
+
+def _tolerant_streams() -> None:
+    """Where stdout or stderr cannot encode every character (a Windows console redirected
+    to a file writes cp1252), write what agent code printed with escapes instead of
+    failing on the first character it cannot encode."""
+    for stream in (sys.stdout, sys.stderr):
+        encoding = (getattr(stream, "encoding", "") or "").lower().replace("-", "")
+        if encoding != "utf8" and hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):
+                pass
 
 
 def _main(argv: list[str] | None) -> int:

@@ -25,6 +25,7 @@ class TextReport:
                 and self.stream.isatty()
                 and "NO_COLOR" not in os.environ
                 and os.environ.get("TERM") != "dumb"
+                and (os.name != "nt" or _windows_console_colors())
             )
         self.color = color
 
@@ -65,6 +66,22 @@ class TextReport:
         for q in report.questions:
             self.write(f"  {q.id:<{width}}  {points(q.score):>6}/{points(q.max_score)}")
         self.write(f"  {'total':<{width}}  {points(report.score):>6}/{points(report.max_score)}")
+
+
+def _windows_console_colors() -> bool:  # pragma: no cover - Windows only
+    """Turn on escape sequences in this Windows console; False where that is refused (an
+    old console would print them as text)."""
+    try:
+        import ctypes
+
+        kernel32 = ctypes.windll.kernel32
+        handle = kernel32.GetStdHandle(-11)  # STD_OUTPUT_HANDLE
+        mode = ctypes.c_uint32()
+        if not kernel32.GetConsoleMode(handle, ctypes.byref(mode)):
+            return False
+        return bool(kernel32.SetConsoleMode(handle, mode.value | 0x0004))
+    except (AttributeError, OSError):
+        return False
 
 
 def as_json(report: Report) -> dict:

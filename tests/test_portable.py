@@ -239,3 +239,20 @@ def test_a_refused_job_object_falls_back_without_leaking_handles(refused):
     assert isolation.windows_job(4242, 512, 16, kernel32=kernel32) is None
     if refused != "CreateJobObjectW":
         assert kernel32.calls[-1] == "CloseHandle(101)"
+
+
+def test_output_the_console_cannot_encode_is_escaped_not_fatal(tmp_path):
+    """A Windows console redirected to a file encodes cp1252: a snowman printed by agent
+    code must not crash the report."""
+    change = insert_after(QVAL, "        print('\\u2603 snow')\n        total += 1\n")
+    folder = attack(tmp_path, change)
+    result = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir", str(folder)]
+        + ["-q", "q1", "--no-pictures", "--no-color"],
+        capture_output=True,
+        timeout=120,
+        env=dict(os.environ, PYTHONIOENCODING="cp1252"),
+    )
+    assert result.returncode == 1, result.stderr.decode("cp1252")
+    assert b"| \\u2603 snow" in result.stdout
+    assert b"Traceback" not in result.stderr
