@@ -60,6 +60,22 @@ def current() -> Platform:
     )
 
 
+# What a POSIX interpreter has and Windows lacks: hidden in portable mode, in the grader
+# (tests start it through :func:`pretend_windows`) and in the worker, so that a use of
+# any of them outside a platform check fails on Linux as it would on Windows.
+POSIX_ONLY_MODULES = ("resource", "pwd", "grp", "fcntl", "termios")
+POSIX_ONLY_FUNCTIONS = ("fork", "forkpty", "killpg", "setsid", "setuid", "setgid", "setgroups")
+
+
+def pretend_windows() -> None:
+    """Make this interpreter lack what Windows lacks (portable mode only)."""
+    for name in POSIX_ONLY_MODULES:
+        sys.modules[name] = None  # a later import raises ImportError
+    for name in POSIX_ONLY_FUNCTIONS:
+        if hasattr(os, name):
+            delattr(os, name)
+
+
 def note(enforced: set[str]) -> str:
     """One sentence on what could not be enforced (empty when nothing is missing)."""
     missing = []

@@ -556,6 +556,8 @@ def serve(agent_dir: str, settings_json: str) -> None:
     global OUTPUT_LIMIT, _PORTABLE
     OUTPUT_LIMIT = int(settings.get("output_chars", OUTPUT_LIMIT))
     _PORTABLE = bool(settings.get("portable"))
+    if _PORTABLE:
+        isolation.pretend_windows()
     protocol.send(responses, {"hello": True, "enforced": _apply_limits(settings)})
     context = Context(agent_dir)
     while True:
@@ -633,11 +635,11 @@ def _student_where(filename: str, lineno: int, agent_dir: str) -> str:
 def _student_frames(error: BaseException, agent_dir: str) -> str:
     """The traceback of ``error`` trimmed to the frames in the agent's own files."""
     lines = []
-    prefix = os.path.abspath(agent_dir) + os.sep
+    prefix = os.path.normcase(os.path.abspath(agent_dir)) + os.sep
     for frame in traceback.extract_tb(error.__traceback__):
         if frame.filename.startswith("<"):
             continue
-        if os.path.abspath(frame.filename).startswith(prefix):
+        if os.path.normcase(os.path.abspath(frame.filename)).startswith(prefix):
             where = _student_where(frame.filename, frame.lineno, agent_dir)
             lines.append(f"  {where}, in {frame.name}")
             if frame.line:

@@ -56,7 +56,9 @@ def snapshot():
     return seen
 
 
-def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0, env=None):
+def grade(
+    folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0, env=None, program=None
+):
     report = tmp_path / "out" / "report.json"
     gradescope = tmp_path / "out" / "results.json"
     report.parent.mkdir(exist_ok=True)
@@ -65,7 +67,7 @@ def grade(folder, tmp_path, *extra, questions="q1,q6", timeout="3", q1_score=0, 
     result = subprocess.run(
         [
             sys.executable,
-            os.path.join(ROOT, "autograder.py"),
+            program or os.path.join(ROOT, "autograder.py"),
             "--student-dir",
             folder,
             "-q",

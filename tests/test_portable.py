@@ -21,12 +21,14 @@ from .conftest import ROOT, run_cli
 from .test_hostile import QVAL, RUN, at_top, attack, grade, insert_after
 
 PORTABLE = dict(os.environ, **{isolation.PORTABLE_ENV: "1"})
+# Runs autograder.py in a grader that lacks resource, pwd, fork, killpg, setsid, setuid.
+WINDOWS_LIKE = os.path.join(ROOT, "tests", "fixtures", "windows_like.py")
 MISSING = "this platform cannot enforce a CPU-time limit, a file-size limit or stopping"
 
 
 def test_the_reference_gets_full_marks_and_the_report_says_what_is_missing(tmp_path):
     report, gradescope = tmp_path / "r.json", tmp_path / "results.json"
-    command = [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir"]
+    command = [sys.executable, WINDOWS_LIKE, "--student-dir"]
     result = subprocess.run(
         command
         + [os.path.join(ROOT, "reference"), "--no-pictures", "--no-color"]
@@ -70,6 +72,10 @@ PORTABLE_CASES = {
         "Boom: no",
     ),
     "returning NaN": (insert_after(QVAL, "        return float('nan')\n"), "got nan"),
+    "forking, which Windows cannot": (
+        insert_after(RUN, "        import os\n        os.fork()\n"),
+        "AttributeError: module 'os' has no attribute 'fork'",
+    ),
 }
 
 
@@ -78,7 +84,7 @@ def test_attacks_fail_their_tests_and_grading_goes_on(tmp_path, name):
     change, fragment = PORTABLE_CASES[name]
     timeout = "1" if "loop" in name else "3"
     result, messages, elapsed = grade(
-        attack(tmp_path, change), tmp_path, timeout=timeout, env=PORTABLE
+        attack(tmp_path, change), tmp_path, timeout=timeout, env=PORTABLE, program=WINDOWS_LIKE
     )
     assert result.returncode == 1
     assert elapsed < 60
@@ -97,6 +103,7 @@ def test_the_memory_watchdog_stops_a_hoarder(tmp_path):
         "400",
         timeout="20",
         env=PORTABLE,
+        program=WINDOWS_LIKE,
     )
     assert elapsed < 60
     assert any("more than the memory limit of 400 MB" in m for m in messages), messages
@@ -105,7 +112,9 @@ def test_the_memory_watchdog_stops_a_hoarder(tmp_path):
 def test_a_hundred_megabytes_of_output(tmp_path):
     code = "        for _ in range(100):\n            print('x' * 1_000_000)\n"
     folder = attack(tmp_path, insert_after(RUN, code + "        self.iterations = -1\n"))
-    result, messages, elapsed = grade(folder, tmp_path, timeout="20", env=PORTABLE)
+    result, messages, elapsed = grade(
+        folder, tmp_path, timeout="20", env=PORTABLE, program=WINDOWS_LIKE
+    )
     assert "more characters of output dropped" in result.stdout
     assert len(result.stdout) < 200_000
 
