@@ -98,6 +98,105 @@ def note(enforced: set[str]) -> str:
 
 
 # ----------------------------------------------------------------------------------
+# Processes agent code started: found after every test and stopped (POSIX).
+# ----------------------------------------------------------------------------------
+def become_subreaper() -> bool:
+    """Linux: orphaned descendants of this process become its children (instead of
+    init's), so the grader finds them below the worker even after a double fork."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
+    except (OSError, AttributeError):
+        return False
+
+
+def _process_table():
+    """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown."""
+    if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
+        table = {}
+        for name in os.listdir("/proc"):
+            if not name.isdigit():
+                continue
+            try:
+                with open(f"/proc/{name}/stat", "rb") as handle:
+                    data = handle.read()
+                fields = data[data.rindex(b")") + 2 :].split()
+                table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
+            except (OSError, ValueError, IndexError):
+                continue  # it ended while we looked
+        return table
+    if sys.platform == "darwin":  # pragma: no cover - macOS
+        try:
+            out = subprocess.run(
+                ["ps", "-axo", "pid=,ppid=,pgid=,stat="],
+                capture_output=True,
+                text=True,
+                timeout=5,
+            ).stdout
+        except (OSError, subprocess.SubprocessError):
+            return None
+        table = {}
+        for line in out.splitlines():
+            parts = line.split()
+            if len(parts) >= 4 and parts[0].isdigit():
+                table[int(parts[0])] = (parts[3][:1], int(parts[1]), int(parts[2]))
+        return table
+    return None
+
+
+def strays(root: int, group: bool = True, table=None) -> list[int] | None:
+    """Live processes below ``root`` (by parent links) or, with ``group``, in the process
+    group ``root`` leads; ``root`` itself excluded. None where this platform cannot tell."""
+    table = _process_table() if table is None else table
+    if table is None:
+        return None
+    children: dict[int, list[int]] = {}
+    for pid, (_state, ppid, _pgid) in table.items():
+        children.setdefault(ppid, []).append(pid)
+    found, stack = set(), [root]
+    while stack:
+        for child in children.get(stack.pop(), ()):
+            if child not in found:
+                found.add(child)
+                stack.append(child)
+    if group:
+        found |= {pid for pid, (_s, _pp, pgid) in table.items() if pgid == root}
+    found.discard(root)
+    return sorted(pid for pid in found if table[pid][0] not in ("Z", "X"))
+
+
+def stop_strays(root: int, group: bool = True, rounds: int = 50) -> int:
+    """Stop every stray of ``root``: freeze them (so none forks again), look once more
+    for any forked just before, kill them all; repeat until none is left. The number of
+    processes killed."""
+    import signal
+
+    killed: set[int] = set()
+    for _ in range(rounds):
+        pids = strays(root, group)
+        if not pids:
+            break
+        _send(pids, signal.SIGSTOP)
+        late = [pid for pid in strays(root, group) or [] if pid not in pids]
+        _send(late, signal.SIGSTOP)
+        killed |= _send(pids + late, signal.SIGKILL)
+    return len(killed)
+
+
+def _send(pids, sig) -> set[int]:
+    sent = set()
+    for pid in pids:
+        try:
+            os.kill(pid, sig)
+            sent.add(pid)
+        except (ProcessLookupError, PermissionError):
+            pass
+    return sent
+
+
+# ----------------------------------------------------------------------------------
 # The memory watchdog: the worker's resident memory, read from outside.
 # ----------------------------------------------------------------------------------
 class MemoryWatch:

@@ -244,7 +244,22 @@ class Worker:
             if "hello" in response:
                 self._granted(response.get("enforced", []))
                 continue
+            self._end_of_test(response)
             return response
+
+    def _end_of_test(self, response: dict) -> None:
+        """Stop whatever agent code started during the test (POSIX); the test's output
+        says so."""
+        if not self.platform.process_groups or self.process is None:
+            return
+        count = isolation.stop_strays(self.process.pid)
+        if count:
+            were = (
+                "processes your code started were" if count > 1 else "process your code started was"
+            )
+            note = f"({count} {were} stopped when the test ended)"
+            output = response.get("output") or ""
+            response["output"] = (output + "\n" if output else "") + note
 
     def _died(self) -> dict:
         code = None
@@ -286,6 +301,8 @@ class Worker:
     def stop(self) -> None:
         process, self.process = self.process, None
         if process is not None and process.poll() is None:
+            if self.platform.process_groups:  # before the worker dies and they lose it
+                isolation.stop_strays(process.pid)
             _kill(process, self.platform)
         job, self._job = self._job, None
         if job is not None:  # pragma: no cover - Windows only
@@ -531,6 +548,19 @@ def _limit_cpu(seconds) -> None:
         pass
 
 
+def _reap() -> None:
+    """Collect the exit status of children the grader killed after the last test."""
+    if not hasattr(os, "waitpid") or not hasattr(os, "WNOHANG"):
+        return
+    while True:
+        try:
+            pid, _status = os.waitpid(-1, os.WNOHANG)
+        except (ChildProcessError, OSError):
+            return
+        if pid == 0:
+            return
+
+
 def _take_channel():
     """The grader's pipes arrive as stdin and stdout. Move them to private descriptors
     (not inherited by processes agent code starts) and point fds 0 and 1 at the null
@@ -558,13 +588,17 @@ def serve(agent_dir: str, settings_json: str) -> None:
     _PORTABLE = bool(settings.get("portable"))
     if _PORTABLE:
         isolation.pretend_windows()
-    protocol.send(responses, {"hello": True, "enforced": _apply_limits(settings)})
+    enforced = _apply_limits(settings)
+    if not _PORTABLE:
+        isolation.become_subreaper()
+    protocol.send(responses, {"hello": True, "enforced": enforced})
     context = Context(agent_dir)
     while True:
         try:
             request = protocol.receive(requests)
         except protocol.ChannelClosed:
             return
+        _reap()
         _limit_cpu(request.get("cpu_s"))
         capture = _Capture()
         sys.stdout = sys.stderr = capture

@@ -272,3 +272,36 @@ def test_a_hundred_megabytes_of_output(tmp_path):
     assert elapsed < 60
     assert "more characters of output dropped" in result.stdout
     assert len(result.stdout) < 200_000
+
+
+SPAWNER = (
+    "        import os, subprocess\n"
+    "        def _survivors():\n"
+    "            found = []\n"
+    "            for pid in os.listdir('/proc'):\n"
+    "                try:\n"
+    "                    with open(f'/proc/{pid}/cmdline', 'rb') as handle:\n"
+    "                        if b'61.2345' in handle.read():\n"
+    "                            found.append(pid)\n"
+    "                except OSError:\n"
+    "                    pass\n"
+    "            return found\n"
+    "        if self.discount == 0.7 and _survivors():  # test 02\n"
+    "            raise RuntimeError('processes of an earlier test survive')\n"
+    "        if self.discount == 0.9:  # tests 01, 03, 05\n"
+    "            subprocess.Popen(['sleep', '61.2345'])\n"
+    "            subprocess.Popen(['sleep', '61.2345'], start_new_session=True)\n"
+    "            subprocess.run(['sh', '-c', 'sleep 61.2345 &'])  # an orphan\n"
+)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_processes_a_test_starts_are_stopped_when_it_ends(tmp_path):
+    """q1's test 01 starts three sleepers (a child, one in a session of its own, an
+    orphan); test 02, in the same worker, fails if any of them is still alive."""
+    folder = attack(tmp_path, insert_after(RUN, SPAWNER))
+    result, messages, elapsed = grade(folder, tmp_path, q1_score=6)
+    assert result.returncode == 0, messages
+    time.sleep(0.3)
+    left = subprocess.run(["pgrep", "-f", "61.2345"], capture_output=True, text=True)
+    assert not left.stdout.strip(), "sleepers survive the grading run"

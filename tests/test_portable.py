@@ -265,3 +265,18 @@ def test_output_the_console_cannot_encode_is_escaped_not_fatal(tmp_path):
     assert result.returncode == 1, result.stderr.decode("cp1252")
     assert b"| \\u2603 snow" in result.stdout
     assert b"Traceback" not in result.stderr
+
+
+def test_strays_are_found_by_parent_links_and_by_process_group():
+    table = {
+        10: ("S", 1, 10),  # the worker, leading its group
+        11: ("S", 10, 10),  # its child
+        12: ("R", 11, 12),  # a grandchild in a session of its own
+        13: ("S", 1, 10),  # an orphan that kept the group
+        14: ("Z", 10, 10),  # a zombie: already dead
+        20: ("S", 1, 20),  # somebody else
+        21: ("S", 20, 20),
+    }
+    assert isolation.strays(10, table=table) == [11, 12, 13]
+    assert isolation.strays(10, group=False, table=table) == [11, 12]
+    assert isolation.strays(21, table=table) == []
