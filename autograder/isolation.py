@@ -316,41 +316,43 @@ def windows_job(pid: int, memory_mb: int, processes: int, kernel32=None):
     """Put process ``pid`` into a new job object that kills everything in it when closed
     and caps each process's committed memory and the number of processes; None when any
     step is refused (grading goes on with what the platform has)."""
+    job = None
     try:
         if kernel32 is None:  # pragma: no cover - Windows only
             kernel32 = _kernel32()
         job = kernel32.CreateJobObjectW(None, None)
-        if not job:
-            return None
-        limits = _ExtendedLimits()
-        flags = JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE
-        if processes:
-            flags |= JOB_OBJECT_LIMIT_ACTIVE_PROCESS
-            limits.BasicLimitInformation.ActiveProcessLimit = int(processes)
-        if memory_mb:
-            flags |= JOB_OBJECT_LIMIT_PROCESS_MEMORY
-            limits.ProcessMemoryLimit = int(memory_mb) * 1024 * 1024
-        limits.BasicLimitInformation.LimitFlags = flags
-        process = None
-        try:
-            ok = kernel32.SetInformationJobObject(
-                job,
-                JOB_OBJECT_EXTENDED_LIMIT_INFORMATION,
-                ctypes.byref(limits),
-                ctypes.sizeof(limits),
-            )
-            if ok:
-                process = kernel32.OpenProcess(PROCESS_SET_QUOTA | PROCESS_TERMINATE, False, pid)
-                ok = bool(process) and kernel32.AssignProcessToJobObject(job, process)
-        finally:
-            if process:
-                kernel32.CloseHandle(process)
-        if not ok:
-            kernel32.CloseHandle(job)
-            return None
-        return Job(kernel32, job)
-    except (OSError, AttributeError, TypeError, ValueError):
+        if job and _limit_and_assign(kernel32, job, pid, memory_mb, processes):
+            job, made = None, Job(kernel32, job)
+            return made
         return None
+    except Exception:  # ctypes.ArgumentError and the like: go on without a job
+        return None
+    finally:
+        if job:
+            kernel32.CloseHandle(job)
+
+
+def _limit_and_assign(kernel32, job, pid: int, memory_mb: int, processes: int) -> bool:
+    limits = _ExtendedLimits()
+    flags = JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE
+    if processes:
+        flags |= JOB_OBJECT_LIMIT_ACTIVE_PROCESS
+        limits.BasicLimitInformation.ActiveProcessLimit = int(processes)
+    if memory_mb:
+        flags |= JOB_OBJECT_LIMIT_PROCESS_MEMORY
+        limits.ProcessMemoryLimit = int(memory_mb) * 1024 * 1024
+    limits.BasicLimitInformation.LimitFlags = flags
+    if not kernel32.SetInformationJobObject(
+        job, JOB_OBJECT_EXTENDED_LIMIT_INFORMATION, ctypes.byref(limits), ctypes.sizeof(limits)
+    ):
+        return False
+    process = kernel32.OpenProcess(PROCESS_SET_QUOTA | PROCESS_TERMINATE, False, pid)
+    if not process:
+        return False
+    try:
+        return bool(kernel32.AssignProcessToJobObject(job, process))
+    finally:
+        kernel32.CloseHandle(process)
 
 
 def _kernel32():  # pragma: no cover - Windows only

@@ -80,7 +80,7 @@ def _windows_console_colors() -> bool:  # pragma: no cover - Windows only
         if not kernel32.GetConsoleMode(handle, ctypes.byref(mode)):
             return False
         return bool(kernel32.SetConsoleMode(handle, mode.value | 0x0004))
-    except (AttributeError, OSError):
+    except Exception:  # no console, or ctypes refused: no colour
         return False
 
 

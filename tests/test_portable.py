@@ -280,3 +280,13 @@ def test_strays_are_found_by_parent_links_and_by_process_group():
     assert isolation.strays(10, table=table) == [11, 12, 13]
     assert isolation.strays(10, group=False, table=table) == [11, 12]
     assert isolation.strays(21, table=table) == []
+
+
+def test_a_job_object_call_that_ctypes_rejects_falls_back():
+    class Rejecting(FakeKernel32):
+        def SetInformationJobObject(self, *args):
+            raise ctypes.ArgumentError("argument 3: wrong type")
+
+    kernel32 = Rejecting()
+    assert isolation.windows_job(4242, 512, 16, kernel32=kernel32) is None
+    assert kernel32.calls[-1] == "CloseHandle(101)"
