@@ -157,7 +157,6 @@ class Worker:
         self.enforced: set[str] | None = None  # what the last worker said it enforces
 
     def _start(self) -> None:
-        self._stderr = tempfile.TemporaryFile()
         settings = asdict(self.limits)
         settings["user"] = self.user
         settings.update(self.platform.worker_settings)
@@ -171,7 +170,7 @@ class Worker:
             arguments,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
-            stderr=self._stderr,
+            stderr=subprocess.PIPE,
             cwd=self.agent_dir,
             **options,
         )
@@ -183,6 +182,7 @@ class Worker:
         self._watch = None
         self.enforced = None
         self._requests = self.process.stdin
+        self._stderr = _Tail(self.process.stderr)
         self._responses = queue.Queue()
         threading.Thread(
             target=_pump, args=(self.process.stdout, self._responses), daemon=True
@@ -288,15 +288,7 @@ class Worker:
         return _error("worker_died", message)
 
     def _stderr_tail(self) -> str:
-        if self._stderr is None:
-            return ""
-        try:
-            self._stderr.seek(0, os.SEEK_END)
-            size = self._stderr.tell()
-            self._stderr.seek(max(0, size - 400))
-            return self._stderr.read().decode("utf-8", "replace").strip().replace("\n", " | ")
-        except (OSError, ValueError):
-            return ""
+        return "" if self._stderr is None else self._stderr.text()
 
     def stop(self) -> None:
         process, self.process = self.process, None
@@ -308,12 +300,11 @@ class Worker:
         if job is not None:  # pragma: no cover - Windows only
             job.close()
         self._watch = None
-        for stream in (self._requests, self._stderr):
-            if stream is not None:
-                try:
-                    stream.close()
-                except OSError:
-                    pass
+        if self._requests is not None:
+            try:
+                self._requests.close()
+            except OSError:
+                pass
         self._requests = None
         self._stderr = None
 
@@ -329,6 +320,37 @@ class Worker:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class _Tail:
+    """The last bytes the worker wrote to its stderr (a pipe read in a thread, so that
+    nothing agent code writes there can fill a disk); read when the worker dies."""
+
+    def __init__(self, stream, keep: int = 4096):
+        self.keep = keep
+        self.data = bytearray()
+        self.ended = threading.Event()
+        threading.Thread(target=self._read, args=(stream,), daemon=True).start()
+
+    def _read(self, stream) -> None:
+        try:
+            while True:
+                chunk = stream.read1(65536)
+                if not chunk:
+                    break
+                self.data += chunk
+                if len(self.data) > self.keep:
+                    del self.data[: -self.keep]
+        except (OSError, ValueError):
+            pass
+        finally:
+            self.ended.set()
+            stream.close()
+
+    def text(self, wait: float = 0.5) -> str:
+        self.ended.wait(wait)  # a process the agent started may hold the pipe open
+        tail = bytes(self.data[-400:]).decode("utf-8", "replace")
+        return tail.strip().replace("\n", " | ")
 
 
 def _error(error_class: str, message: str) -> dict:
@@ -426,7 +448,10 @@ class _Capture:
     def text(self) -> str:
         out = "".join(self.parts)
         if self.dropped:
-            out += f"\n... ({self.dropped} more characters of output dropped)"
+            out += (
+                f"\n... (the first {OUTPUT_LIMIT} characters are kept; "
+                f"{self.dropped} more characters of output dropped)"
+            )
         return out
 
 

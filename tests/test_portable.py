@@ -290,3 +290,20 @@ def test_a_job_object_call_that_ctypes_rejects_falls_back():
     kernel32 = Rejecting()
     assert isolation.windows_job(4242, 512, 16, kernel32=kernel32) is None
     assert kernel32.calls[-1] == "CloseHandle(101)"
+
+
+@pytest.mark.parametrize("env", [None, PORTABLE], ids=["posix", "portable"])
+def test_stderr_is_a_pipe_whose_tail_becomes_the_last_words(tmp_path, env):
+    """50 MB written straight to fd 2 fill no file; the tail is kept for the message."""
+    code = (
+        "        import os\n"
+        "        for _ in range(50):\n"
+        "            os.write(2, b'e' * 1_000_000)\n"
+        "        os.write(2, b'\\nLAST WORDS\\n')\n"
+        "        os._exit(3)\n"
+    )
+    result, messages, elapsed = grade(
+        attack(tmp_path, insert_after(RUN, code)), tmp_path, timeout="20", env=env
+    )
+    assert elapsed < 60
+    assert all("exit code 3" in m and "LAST WORDS" in m for m in messages), messages
