@@ -112,6 +112,10 @@ def become_subreaper() -> bool:
         return False
 
 
+# Linux lists processes from /proc in half a millisecond; elsewhere it takes a ps.
+CHEAP_PROCESS_TABLE = sys.platform.startswith("linux")
+
+
 def _process_table():
     """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown."""
     if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
@@ -204,9 +208,9 @@ class MemoryWatch:
 
     def __init__(self, pid: int, every: float = 0.05):
         self.pid = pid
-        self.every = every
         self._last = 0.0
         self._reader = _reader()
+        self.every = every if self._reader is not _ps_resident else max(every, 0.25)
 
     @property
     def available(self) -> bool:

@@ -252,6 +252,8 @@ class Worker:
         says so."""
         if not self.platform.process_groups or self.process is None:
             return
+        if not isolation.CHEAP_PROCESS_TABLE and not response.get("children"):
+            return  # macOS: listing processes costs a ps; orphans go when grading ends
         count = isolation.stop_strays(self.process.pid)
         if count:
             were = (
@@ -573,17 +575,18 @@ def _limit_cpu(seconds) -> None:
         pass
 
 
-def _reap() -> None:
-    """Collect the exit status of children the grader killed after the last test."""
+def _reap() -> bool:
+    """Collect the exit status of children that ended (the grader kills strays after a
+    test); True when live children remain."""
     if not hasattr(os, "waitpid") or not hasattr(os, "WNOHANG"):
-        return
+        return False
     while True:
         try:
             pid, _status = os.waitpid(-1, os.WNOHANG)
         except (ChildProcessError, OSError):
-            return
+            return False
         if pid == 0:
-            return
+            return True
 
 
 def _take_channel():
@@ -637,6 +640,7 @@ def serve(agent_dir: str, settings_json: str) -> None:
             sys.stdout, sys.stderr = sys.__stdout__, sys.__stderr__
         response["output"] = capture.text()
         response["duration_s"] = time.perf_counter() - started
+        response["children"] = _reap()  # a hint for platforms where looking costs
         protocol.send(responses, response)
 
 
