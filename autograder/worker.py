@@ -241,8 +241,9 @@ class Worker:
                 continue
             if response is None:
                 return self._died()
-            if "hello" in response:
-                self._granted(response.get("enforced", []))
+            if "hello" in response:  # only a new worker's first message counts
+                if self.enforced is None:
+                    self._granted(response.get("enforced", []))
                 continue
             self._end_of_test(response)
             return response
