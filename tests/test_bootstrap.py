@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
+import os
+import re
+import subprocess
+
 import pytest
 
 from autograder import bootstrap
+
+from .conftest import ROOT
 
 
 def test_nothing_happens_when_the_dependencies_are_there(monkeypatch):
@@ -50,3 +56,26 @@ def test_outside_the_venv_it_creates_one_and_runs_again_inside(monkeypatch, tmp_
     with pytest.raises(SystemExit):
         bootstrap.ensure()
     assert calls == ["create", ("rerun", True, "venv")]
+
+
+def _old_pythons():
+    """Interpreters older than 3.10 on this machine (pyenv's, or on the PATH)."""
+    import glob
+    import shutil
+
+    found = sorted(glob.glob(os.path.expanduser("~/.pyenv/versions/[23].*/bin/python")))
+    found += [p for p in (shutil.which(f"python3.{m}") for m in range(6, 10)) if p]
+    return [p for p in found if not re.search(r"/3\.(1[0-9])", p)][:3]
+
+
+@pytest.mark.parametrize("python", _old_pythons() or [None])
+def test_an_old_python_gets_a_sentence_not_a_traceback(python):
+    if python is None:
+        pytest.skip("no Python older than 3.10 on this machine")
+    for command in (["autograder.py", "-q", "q1"], ["-m", "autograder", "verify"]):
+        result = subprocess.run(
+            [python, *command], cwd=ROOT, capture_output=True, text=True, timeout=60
+        )
+        assert result.returncode == 2
+        assert result.stderr.startswith("rlgrade needs Python 3.10 or newer; this is Python")
+        assert "Traceback" not in result.stderr
