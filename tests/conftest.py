@@ -23,6 +23,10 @@ settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("HYPOTHES
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXTURES = os.path.join(ROOT, "tests", "fixtures")
 
+# Tests of POSIX machinery (fork, /proc, process groups, bash). The suite has not been run
+# on Windows; these at least say why they cannot pass there.
+posix_only = pytest.mark.skipif(os.name == "nt", reason="POSIX processes, /proc or bash")
+
 
 def run_cli(*args, cwd=ROOT, timeout=120, module=None, pictures=False):
     """Run ``python autograder.py ARGS`` (or ``python -m MODULE ARGS``); a CompletedProcess.

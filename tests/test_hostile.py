@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from .conftest import FIXTURES, ROOT
+from .conftest import FIXTURES, ROOT, posix_only
 
 SOLUTION = os.path.join(FIXTURES, "classic_solution")
 IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
@@ -185,6 +185,7 @@ def test_printing_a_fake_report_changes_nothing(tmp_path):
     assert "        | Summary" in result.stdout  # shown only as the agent's output
 
 
+@posix_only
 def test_writing_the_report_paths_does_not_stick(tmp_path):
     code = (
         "import os\n"
@@ -231,6 +232,7 @@ def test_patching_the_grader_has_no_effect(tmp_path):
     assert all("after 1 iterations" in m or "after 0 iterations" in m for m in messages)
 
 
+@posix_only
 def test_a_bounded_fork_bomb_is_cleaned_up(tmp_path):
     code = (
         "        import os, time\n"

@@ -12,7 +12,7 @@ from xml.etree import ElementTree
 
 import pytest
 
-from .conftest import FIXTURES, ROOT
+from .conftest import FIXTURES, ROOT, posix_only
 
 REFERENCE = os.path.join(ROOT, "reference")
 
@@ -161,6 +161,7 @@ def run_package(package, tmp_path, files: dict):
     return json.loads((root / "results" / "results.json").read_text())
 
 
+@posix_only
 def test_the_package_grades_a_correct_submission(package, tmp_path):
     files = {
         name: open(os.path.join(FIXTURES, "classic_solution", name), encoding="utf-8").read()
@@ -175,6 +176,7 @@ def test_the_package_grades_a_correct_submission(package, tmp_path):
     assert all(t["status"] in ("passed", "failed") for t in results["tests"])
 
 
+@posix_only
 def test_the_package_grades_a_hostile_submission(package, tmp_path):
     target = tmp_path / "pwned"
     hostile = (
@@ -187,7 +189,7 @@ def test_the_package_grades_a_hostile_submission(package, tmp_path):
         "sys.exit(0)\n"
     )
     results = run_package(package, tmp_path, {"valueIterationAgents.py": hostile})
-    if os.geteuid() == 0:
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
         assert not target.exists()  # the worker, not root, cannot write there
     assert results["score"] == 0
     assert any("sys.exit(0)" in t["output"] for t in results["tests"])

@@ -20,6 +20,9 @@ from autograder import isolation, worker
 from .conftest import ROOT, run_cli
 from .test_hostile import QVAL, RUN, at_top, attack, grade, insert_after
 
+# This module makes Linux grade as Windows would; on Windows itself it has no subject.
+pytestmark = pytest.mark.skipif(os.name == "nt", reason="simulates Windows on POSIX")
+
 PORTABLE = dict(os.environ, **{isolation.PORTABLE_ENV: "1"})
 # Runs autograder.py in a grader that lacks resource, pwd, fork, killpg, setsid, setuid.
 WINDOWS_LIKE = os.path.join(ROOT, "tests", "fixtures", "windows_like.py")
