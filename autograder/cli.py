@@ -37,6 +37,44 @@ def _print_question_list(test_dir: str, stream) -> None:
         stream.write(f"questions: {' '.join(ids)}\n")
 
 
+MIN_MEMORY_MB = 256  # Python with numpy and pymunk maps about 150 MB before agent code runs
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the time limit must be a finite number of seconds above 0"
+        )
+    return value
+
+
+def _memory_mb(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of MB") from None
+    if value != 0 and value < MIN_MEMORY_MB:
+        raise argparse.ArgumentTypeError(
+            f"{value} MB is too little for the worker to start (Python, numpy and pymunk "
+            f"need about 150 MB); give at least {MIN_MEMORY_MB}, or 0 for no limit"
+        )
+    return value
+
+
+def _characters(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value}: the count of characters cannot be negative")
+    return value
+
+
 def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
     parser = _Parser(
         prog=prog,
@@ -73,20 +111,20 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
     parser.add_argument("--list", action="store_true", help="list the questions and exit")
     parser.add_argument(
         "--timeout",
-        type=float,
+        type=_seconds,
         metavar="SECONDS",
         help="time limit per test, instead of each test's own",
     )
     parser.add_argument(
         "--memory-mb",
-        type=int,
+        type=_memory_mb,
         default=3072,
         metavar="MB",
-        help="address-space limit of the agent's process (3072)",
+        help="memory limit of the agent's process (3072; 0: none)",
     )
     parser.add_argument(
         "--output-chars",
-        type=int,
+        type=_characters,
         default=8000,
         metavar="N",
         help="characters of an agent's printed output kept per test (8000)",

@@ -34,6 +34,7 @@ PROCESS_COUNT = "process count"
 OTHER_USER = "another user"
 GROUP_KILL = "killing what agent code starts"
 JOB_MEMORY = "job memory"
+NO_MEMORY_LIMIT = "no memory limit asked for"
 WATCHED_MEMORY = "watched memory"
 
 
@@ -79,7 +80,7 @@ def pretend_windows() -> None:
 def note(enforced: set[str]) -> str:
     """One sentence on what could not be enforced (empty when nothing is missing)."""
     missing = []
-    if not enforced & {ADDRESS_SPACE, JOB_MEMORY, WATCHED_MEMORY}:
+    if not enforced & {ADDRESS_SPACE, JOB_MEMORY, WATCHED_MEMORY, NO_MEMORY_LIMIT}:
         missing.append("a memory limit")
     if CPU_TIME not in enforced:
         missing.append("a CPU-time limit")

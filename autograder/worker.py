@@ -196,9 +196,11 @@ class Worker:
             enforced.add(isolation.GROUP_KILL)
         if self._job is not None:
             enforced |= self._job.enforced
-        if not enforced & {isolation.ADDRESS_SPACE, isolation.JOB_MEMORY}:
+        if not self.limits.memory_mb:
+            enforced.add(isolation.NO_MEMORY_LIMIT)
+        elif not enforced & {isolation.ADDRESS_SPACE, isolation.JOB_MEMORY}:
             watch = isolation.MemoryWatch(self.process.pid)
-            if watch.available and self.limits.memory_mb:
+            if watch.available:
                 self._watch = watch
                 enforced.add(isolation.WATCHED_MEMORY)
         self.enforced = enforced
@@ -285,6 +287,13 @@ class Worker:
                 "file_limit",
                 f"the agent wrote more than the file size limit of {self.limits.file_mb} MB",
             )
+        if self.enforced is None:  # no hello: it died before any agent code ran
+            message = f"the grader's worker process could not start ({detail})"
+            if "memory" in tail.lower() or "failed to map segment" in tail:
+                message += f"; the memory limit of {self.limits.memory_mb} MB is too low"
+            if tail:
+                message += f"; its last words: {tail[-300:]}"
+            return _error("worker_start", message)
         message = f"the agent's process ended during the test ({detail})"
         if tail:
             message += f"; its last words: {tail[-300:]}"

@@ -185,6 +185,30 @@ def test_an_unknown_flag_prints_usage_and_questions(cli):
     assert "questions: " + " ".join(ALL_QUESTIONS) in result.stderr
 
 
+@pytest.mark.parametrize(
+    "flag, value, says",
+    [
+        ("--timeout", "0", "must be a finite number of seconds above 0"),
+        ("--timeout", "inf", "must be a finite number of seconds above 0"),
+        ("--timeout", "soon", "'soon' is not a number of seconds"),
+        ("--memory-mb", "10", "10 MB is too little for the worker to start"),
+        ("--memory-mb", "1.5", "'1.5' is not a whole number of MB"),
+        ("--output-chars", "-5", "cannot be negative"),
+    ],
+)
+def test_a_limit_that_cannot_work_is_refused(cli, flag, value, says):
+    result = cli(flag, value)
+    assert result.returncode == 2
+    assert f"argument {flag}: " in result.stderr and says in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_no_memory_limit_when_asked_for_none(cli):
+    result = cli("--student-dir", "reference", "-q", "q1", "--memory-mb", "0", "--json", "-")
+    assert result.returncode == 0
+    assert json.loads(result.stdout)["notes"] == []
+
+
 def test_an_unknown_question_lists_the_questions(cli):
     result = cli("-q", "q99")
     assert result.returncode == 2

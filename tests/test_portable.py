@@ -310,3 +310,14 @@ def test_stderr_is_a_pipe_whose_tail_becomes_the_last_words(tmp_path, env):
     )
     assert elapsed < 60
     assert all("exit code 3" in m and "LAST WORDS" in m for m in messages), messages
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0, reason="root preloads")
+def test_a_worker_that_cannot_start_says_so_and_blames_the_limit():
+    """As root the worker imports numpy before it becomes nobody; 80 MB of address space
+    is not enough, and the message says the limit, not the agent, is at fault."""
+    limits = worker.Limits(memory_mb=80)
+    with worker.Worker(os.path.join(ROOT, "reference"), limits) as starved:
+        response = starved.call({"kind": "value_iteration", "payload": {}}, timeout=30)
+    assert response["error"]["class"] == "worker_start", response
+    assert "the memory limit of 80 MB is too low" in response["error"]["message"]
