@@ -16,7 +16,7 @@ import sys
 from autograder.paths import ROOT
 
 RUNTIME = ("numpy", "pymunk", "matplotlib")
-DEV = ("pytest", "hypothesis", "ruff")
+DEV = ("pytest", "hypothesis", "ruff", "gymnasium")
 VENV = os.path.join(ROOT, ".venv")
 _GUARD = "RLGRADE_BOOTSTRAPPED"
 

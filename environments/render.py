@@ -223,15 +223,11 @@ def _outline(axes, state):
 
 
 # -- the crawler -------------------------------------------------------------------------
-class CrawlerAnimation:
-    """Frames of the crawler drawn with matplotlib artists that are updated in place
-    (creating new artists per frame, or pymunk's deprecated matplotlib drawing, is about
-    ten times slower), written to a GIF with PillowWriter."""
+class CrawlerDrawing:
+    """The crawler on one figure, its artists updated in place (creating new artists per
+    frame, or pymunk's deprecated matplotlib drawing, is about ten times slower)."""
 
-    def __init__(
-        self, path: str, fps: int = 20, width: float = 6.0, height: float = 2.6, view: float = 420.0
-    ):
-        from matplotlib.animation import PillowWriter
+    def __init__(self, width: float = 6.0, height: float = 2.6, view: float = 420.0):
         from matplotlib.lines import Line2D
         from matplotlib.patches import Polygon
 
@@ -247,27 +243,53 @@ class CrawlerAnimation:
         self.limbs = Line2D([], [], color="#e08a1e", lw=4, solid_capstyle="round")
         self.axes.add_line(self.limbs)
         self.text = self.axes.text(0.01, 0.92, "", transform=self.axes.transAxes, fontsize=9)
-        self.writer = PillowWriter(fps=fps)
-        self.writer.setup(self.figure, path, dpi=80)
-        self.frames = 0
         self.start_x = None
 
-    def frame(self, robot, caption: str = "") -> None:
-        corners = robot.body_corners()
+    def update(self, robot, caption: str = "") -> None:
         points = robot.limb_points()
         if self.start_x is None:
             self.start_x = robot.x
-        self.body.set_xy(corners)
+        self.body.set_xy(robot.body_corners())
         self.limbs.set_data([p[0] for p in points], [p[1] for p in points])
         centre = robot.x
         self.axes.set_xlim(centre - self.view / 2, centre + self.view / 2)
         distance = robot.x - self.start_x
         self.text.set_text(f"{caption}  distance {distance:+.0f}")
+
+    def rgb_array(self):
+        return figure_rgb_array(self.figure)
+
+
+class CrawlerAnimation:
+    """Frames of the crawler (a :class:`CrawlerDrawing`) written to a GIF with
+    PillowWriter."""
+
+    def __init__(
+        self, path: str, fps: int = 20, width: float = 6.0, height: float = 2.6, view: float = 420.0
+    ):
+        from matplotlib.animation import PillowWriter
+
+        self.drawing = CrawlerDrawing(width, height, view)
+        self.figure = self.drawing.figure
+        self.writer = PillowWriter(fps=fps)
+        self.writer.setup(self.figure, path, dpi=80)
+        self.frames = 0
+
+    def frame(self, robot, caption: str = "") -> None:
+        self.drawing.update(robot, caption)
         self.writer.grab_frame()
         self.frames += 1
 
     def close(self) -> None:
         self.writer.finish()
+
+
+def figure_rgb_array(figure):
+    """A drawn figure as a height x width x 3 array of uint8."""
+    import numpy
+
+    figure.canvas.draw()
+    return numpy.asarray(figure.canvas.buffer_rgba())[:, :, :3].copy()
 
 
 def learning_curve(curve: list, path: str, title: str = "") -> None:
