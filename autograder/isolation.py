@@ -12,7 +12,8 @@ note a report carries says what was enforced, not what was hoped for.
 ``RLGRADE_PORTABLE_WORKER=1`` makes a POSIX grader use only what Windows offers without
 a job object: no resource limits, no process group, no other user, the memory watchdog.
 The test suite grades through that path on Linux, so the code Windows runs is the code
-the suite runs, except the job object's few calls.
+the suite runs, except a few Windows-only calls: the job object's (checked against a
+stand-in for kernel32), ``msvcrt.setmode`` and ``CREATE_NEW_PROCESS_GROUP``.
 """
 
 from __future__ import annotations
