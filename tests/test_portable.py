@@ -312,12 +312,23 @@ def test_stderr_is_a_pipe_whose_tail_becomes_the_last_words(tmp_path, env):
     assert all("exit code 3" in m and "LAST WORDS" in m for m in messages), messages
 
 
-@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0, reason="root preloads")
-def test_a_worker_that_cannot_start_says_so_and_blames_the_limit():
-    """As root the worker imports numpy before it becomes nobody; 80 MB of address space
-    is not enough, and the message says the limit, not the agent, is at fault."""
-    limits = worker.Limits(memory_mb=80)
-    with worker.Worker(os.path.join(ROOT, "reference"), limits) as starved:
-        response = starved.call({"kind": "value_iteration", "payload": {}}, timeout=30)
-    assert response["error"]["class"] == "worker_start", response
-    assert "the memory limit of 80 MB is too low" in response["error"]["message"]
+def test_a_worker_that_dies_before_it_is_ready_blames_the_limit_not_the_agent():
+    """No hello yet means no agent code ran: a death then (numpy failing to load under
+    a memory limit, say) is the set-up's fault, and the message says which limit."""
+    dying = subprocess.Popen(
+        [sys.executable, "-c", "import sys; sys.stderr.write('MemoryError'); sys.exit(1)"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    starved = worker.Worker(os.path.join(ROOT, "reference"), worker.Limits(memory_mb=300))
+    starved.process, starved._requests = dying, dying.stdin
+    starved._stderr = worker._Tail(dying.stderr)
+    try:
+        error = starved._died()["error"]
+    finally:
+        starved.close()
+        dying.stdout.close()
+    assert error["class"] == "worker_start"
+    assert error["message"].startswith("the grader's worker process could not start (exit code 1)")
+    assert "the memory limit of 300 MB is too low" in error["message"]
