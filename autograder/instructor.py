@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import json
 import os
 import sys
 
@@ -152,10 +153,19 @@ def generate_command(args) -> int:
             folder = os.path.join(args.test_dir, name)
             os.makedirs(folder, exist_ok=True)
             for file_name, content in files.items():
-                status = _write(os.path.join(folder, file_name), jsonfmt.dumps(content), args.force)
+                path = os.path.join(folder, file_name)
+                before = _recorded_with(path) if os.path.exists(path) else None
+                status = _write(path, jsonfmt.dumps(content), args.force)
                 if status == "kept":
-                    changed_without_force.append(os.path.join(folder, file_name))
-                print(f"{status:>9}  {shown(os.path.join(folder, file_name))}")
+                    changed_without_force.append(path)
+                print(f"{status:>9}  {shown(path)}")
+                now = content.get("recorded_with") if isinstance(content, dict) else None
+                if status != "unchanged" and before and now and before != now:
+                    print(
+                        f"           recorded with {before}, recorded now with {now}: another "
+                        "physics engine gives other rewards from the same seed (the stored "
+                        "file grades the same everywhere: grading never runs the physics)"
+                    )
     finally:
         runner.close()
     if changed_without_force:
@@ -166,6 +176,15 @@ def generate_command(args) -> int:
         )
         return 1
     return 0
+
+
+def _recorded_with(path: str):
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = json.load(handle)
+    except (OSError, ValueError):
+        return None
+    return data.get("recorded_with") if isinstance(data, dict) else None
 
 
 def _write(path: str, text: str, force: bool) -> str:

@@ -56,6 +56,15 @@ SUBSTEPS = 24
 SETTLE_SUBSTEPS = 120  # after a reset, at the middle buckets
 
 
+def physics_version() -> str:
+    """The physics engine that computes the rewards: the same seed gives the same run on
+    one machine with one version, and a different one after pymunk (or the Chipmunk it
+    bundles) changes, so recordings name it."""
+    import pymunk
+
+    return f"pymunk {pymunk.version} (Chipmunk {pymunk.chipmunk_version.split('-')[0]})"
+
+
 def bucket_angles(low: float, high: float, count: int) -> list[float]:
     return [low + (high - low) * i / (count - 1) for i in range(count)]
 

@@ -23,7 +23,26 @@ def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
         names = sorted(os.listdir(stored))
         assert names == sorted(os.listdir(fresh))
         match, mismatch, errors = filecmp.cmpfiles(stored, fresh, names, shallow=False)
-        assert mismatch == [] and errors == [], mismatch
+        assert errors == []
+        for name in mismatch:
+            recorded_by_another_physics_engine(os.path.join(stored, name), fresh / name)
+
+
+def recorded_by_another_physics_engine(stored_path, fresh_path):
+    """A crawler recording made with another pymunk differs in its rewards (and so in its
+    expected values) and in nothing else: the same seed explores the same states."""
+    with open(stored_path, encoding="utf-8") as handle:
+        stored = json.load(handle)
+    fresh = json.loads(fresh_path.read_text(encoding="utf-8"))
+    assert stored.get("recorded_with") != fresh.get("recorded_with"), (
+        f"{stored_path} differs although the physics is the same"
+    )
+    assert fresh["recorded_with"].startswith("pymunk ")
+    rest = {"transitions", "checkpoints", "recorded_with"}
+    assert {k: v for k, v in stored.items() if k not in rest} == {
+        k: v for k, v in fresh.items() if k not in rest
+    }
+    assert [t[:3] for t in stored["transitions"]] == [t[:3] for t in fresh["transitions"]]
 
 
 def test_generate_does_not_overwrite_without_force(cli, tmp_path):
@@ -35,6 +54,22 @@ def test_generate_does_not_overwrite_without_force(cli, tmp_path):
     assert "--force" in result.stderr and target.read_text() == "{}"
     result = cli("generate", "q1", "--test-dir", tmp_path, "--force", module="autograder")
     assert result.returncode == 0 and target.read_text() != "{}"
+
+
+def test_a_recording_from_another_physics_engine_is_kept_and_explained(cli, tmp_path):
+    shutil.copytree(os.path.join(TEST_CASES, "q9"), tmp_path / "q9")
+    target = tmp_path / "q9" / "01-replay.json"
+    data = json.loads(target.read_text(encoding="utf-8"))
+    data["recorded_with"] = "pymunk 0.1 (Chipmunk 0.1)"
+    for transition in data["transitions"]:
+        transition[3] += 1.0  # what another engine might have measured
+    before = json.dumps(data)
+    target.write_text(before, encoding="utf-8")
+    result = cli("generate", "q9", "--test-dir", tmp_path, module="autograder")
+    assert result.returncode == 1
+    assert "recorded with pymunk 0.1 (Chipmunk 0.1), recorded now with pymunk " in result.stdout
+    assert "grades the same everywhere" in result.stdout
+    assert target.read_text(encoding="utf-8") == before  # kept without --force
 
 
 def test_verify_passes_on_the_stored_test_cases(cli):

@@ -253,8 +253,10 @@ def from_spec(spec: dict) -> dict:
     record = data.pop("record", None)
     if record is not None and data["environment"].get("type") == "crawler":
         from autograder.recording import record_crawler
+        from environments.crawler import physics_version
 
         data["transitions"] = record_crawler(data["environment"], record["seed"], record["steps"])
+        data["recorded_with"] = physics_version()
     elif record is not None:
         mdp = _common.check_gridworld(data["environment"], "spec")
         data["transitions"] = record_gridworld(mdp, record["seed"], record["steps"])
