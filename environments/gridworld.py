@@ -268,6 +268,17 @@ def _format_cell(cell):
     return cell
 
 
+def pick_outcome(outcomes, draw: float):
+    """The next state that a uniform ``draw`` in [0, 1) selects from ``(state,
+    probability)`` pairs, taken in their order."""
+    cumulative = 0.0
+    for next_state, probability in outcomes:
+        cumulative += probability
+        if draw < cumulative:
+            return next_state
+    return outcomes[-1][0]
+
+
 class GridworldEnvironment(_environment.Environment):
     """A gridworld as an environment: an agent acts, the MDP's noise decides the outcome.
 
@@ -294,14 +305,8 @@ class GridworldEnvironment(_environment.Environment):
         return nextState, reward
 
     def sample_next_state(self, state, action):
-        draw = self.rng.random()
-        cumulative = 0.0
         outcomes = self.gridWorld.getTransitionStatesAndProbs(state, action)
-        for nextState, probability in outcomes:
-            cumulative += probability
-            if draw < cumulative:
-                return nextState
-        return outcomes[-1][0]
+        return pick_outcome(outcomes, self.rng.random())
 
     def reset(self):
         self.state = self.gridWorld.getStartState()

@@ -116,14 +116,8 @@ class GridworldEnv(gymnasium.Env):
         return "\n".join(lines) + "\n"
 
     def _sample(self, state, action):
-        draw = self.np_random.random()
-        cumulative = 0.0
         outcomes = self.mdp.getTransitionStatesAndProbs(state, action)
-        for next_state, probability in outcomes:
-            cumulative += probability
-            if draw < cumulative:
-                return next_state
-        return outcomes[-1][0]
+        return _gridworld.pick_outcome(outcomes, self.np_random.random())
 
     def render(self):
         if self.render_mode == "ansi":
