@@ -61,3 +61,8 @@ def printable_tree(value):
     if isinstance(value, dict):
         return {printable(key): printable_tree(item) for key, item in value.items()}
     return value
+
+
+def plural(count: int, word: str, words: str | None = None) -> str:
+    """``1 point``, ``2 points``: the count and the word in the right number."""
+    return f"{count} {word if count == 1 else (words or word + 's')}"

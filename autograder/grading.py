@@ -27,6 +27,7 @@ from autograder.results import (  # noqa: F401  (TestFailed, NotGraded: for the 
 )
 from autograder.sandbox.grader import START_TIMEOUT_S, Worker
 from autograder.sandbox.limits import Limits
+from environments import python2
 
 # Worker errors that mean the test ran out of time (wall clock or CPU).
 OUT_OF_TIME = ("timeout", "cpu_limit")
@@ -57,6 +58,7 @@ def bounded(text, limit: int = TEXT_LIMIT) -> str:
 def error_message(error: dict, hint: str = "") -> str:
     """The worker's error in a paragraph: the message, a hint, the student's frames."""
     message = bounded(error.get("message") or "the agent failed")
+    hint = hint or python2.hint(message)  # a classic file of the Python 2 years
     if hint:
         message += f"\nhint: {hint}"
     trace = error.get("traceback")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import os
 
 from autograder import compare
-from autograder.display import show_state
+from autograder.display import plural, show_state
 from autograder.protocol import decode_state
 
 
@@ -48,16 +48,47 @@ def compare_tables(test, details: dict):
         "qvalues": _numbers_only(raw["qvalues"]),
         "policy": {k: v for k, v in raw["policy"].items() if isinstance(v, str)},
     }
-    tolerance = compare.tolerance_of(data)
-    mismatches = compare.compare_checkpoint(checkpoint, raw, tolerance)
-    marked = sorted({m.state for m in mismatches if isinstance(m.state, tuple)})
+    marked = cells_of(_mismatches(test, details))
     return check_gridworld(data["environment"], ""), checkpoint, expected, actual, marked
+
+
+GRID_MISMATCHES = ("value", "qvalue", "policy")  # the rest (weights, model) are not cells
+
+
+def cells_of(mismatches) -> list:
+    """The grid cells that differ, each once, in the order the differences are reported
+    (the first is the one the message names). Only values, Q-values and actions are about
+    cells: a weight's feature may be anything an extractor made, so keys are never sorted
+    or compared with one another."""
+    cells = []
+    for mismatch in mismatches:
+        state = mismatch.state
+        is_cell = (
+            isinstance(state, tuple)
+            and len(state) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) for v in state)
+        )
+        if mismatch.what in GRID_MISMATCHES and is_cell and state not in cells:
+            cells.append(state)
+    return cells
+
+
+def _mismatches(test, details: dict) -> list:
+    """The differences the message reports, in its order (the kind gives them; a kind
+    that does not has them found again)."""
+    if details.get("mismatches") is not None:
+        return details["mismatches"]
+    checkpoint = test.data["checkpoints"][details["checkpoint"]]
+    raw = compare.index_outputs(details["actual"])
+    return compare.compare_checkpoint(checkpoint, raw, compare.tolerance_of(test.data))
 
 
 def label(checkpoint: dict) -> str:
     if "iterations" in checkpoint:
-        return f"after {checkpoint['iterations']} iterations"
-    return f"after {checkpoint.get('after', '?')} updates"
+        return f"after {plural(checkpoint['iterations'], 'iteration')}"
+    if "after" in checkpoint:
+        return f"after {plural(checkpoint['after'], 'update')}"
+    return "after ? updates"
 
 
 def recent_transitions(test, checkpoint: dict, count: int = 5) -> list[str]:
@@ -84,6 +115,9 @@ def write_picture(test, details: dict, folder: str, name: str) -> str:
     if marked:
         title += "; the cells that differ are outlined"
     render.draw_comparison(mdp, expected, actual, marked, title, caption, path)
+    from autograder.report import output_mode
+
+    os.chmod(path, output_mode())  # like the reports it goes with
     return path
 
 
@@ -99,5 +133,17 @@ def text_diff(test, details: dict) -> list[str]:
     lines = [f"{label(checkpoint)}:"]
     lines += [f"{a:<{width}}   {b}" for a, b in zip(left, right)]
     if marked:
-        lines.append("differ: " + ", ".join(show_state(s) for s in marked[:12]))
+        lines.append(differ_line(len(_mismatches(test, details)), marked))
     return lines
+
+
+SHOWN_CELLS = 12
+
+
+def differ_line(count: int, cells: list) -> str:
+    """``13 differences, in 3 cells: (1, 1), (0, 1), (2, 1)``: the count the message gives
+    (its first difference and the "N more"), then the cells, the message's first first."""
+    shown = ", ".join(show_state(cell) for cell in cells[:SHOWN_CELLS])
+    if len(cells) > SHOWN_CELLS:
+        shown += f" and {plural(len(cells) - SHOWN_CELLS, 'more cell')}"
+    return f"{plural(count, 'difference')}, in {plural(len(cells), 'cell')}: {shown}"

@@ -7,7 +7,7 @@ import os
 import re
 import sys
 
-from autograder.display import printable, printable_tree
+from autograder.display import plural, printable, printable_tree
 from autograder.results import FAILED, NOT_GRADED, PASSED, QuestionResult, Report
 
 REPORT_SCHEMA = "rlgrade.report/1"
@@ -16,11 +16,6 @@ REPORT_SCHEMA = "rlgrade.report/1"
 def points(value: float) -> str:
     text = f"{value:.2f}".rstrip("0").rstrip(".")
     return text or "0"
-
-
-def plural(count: int, word: str, words: str | None = None) -> str:
-    """``1 point``, ``2 points``: the count and the word in the right number."""
-    return f"{count} {word if count == 1 else (words or word + 's')}"
 
 
 def skipped(result: QuestionResult) -> str:
@@ -257,6 +252,17 @@ def _json_tree(report: Report) -> dict:
     }
 
 
+def output_mode() -> int:
+    """The mode of every file a grading run writes (reports and pictures alike): what the
+    umask gives a new file (0644 by default), or 0600 as root, where agent code runs as
+    another user and must not read an earlier run's report."""
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        return 0o600
+    umask = os.umask(0o022)  # reading the umask means setting it: put it back at once
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 def write_text(path: str, text: str) -> None:
     """Write a report file atomically: a temporary file in the same folder, then a
     rename over the target. Whatever agent code left at that path (a file, a symlink
@@ -272,9 +278,7 @@ def write_text(path: str, text: str) -> None:
     try:
         with os.fdopen(handle, "w", encoding="utf-8") as stream:
             stream.write(text)
-        # As root the worker runs as another user: it must not read earlier reports.
-        root = hasattr(os, "geteuid") and os.geteuid() == 0
-        os.chmod(temporary, 0o600 if root else 0o644)
+        os.chmod(temporary, output_mode())
         os.replace(temporary, path)
     except BaseException:
         if os.path.exists(temporary):

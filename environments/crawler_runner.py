@@ -150,12 +150,18 @@ def main(argv=None) -> int:
         return 2
     try:
         return _run(args)
-    except ModuleNotFoundError as error:
+    except Exception as error:
+        from environments.python2 import hint_for
+
         name = bootstrap.missing_dependency(error)
-        if name is None:
+        if name is not None:
+            print(f"crawler: {bootstrap.not_installed(name, error)}", file=sys.stderr)
+            return 2
+        if hint_for(error) is None:
             raise
-        print(f"crawler: {bootstrap.not_installed(name, error)}", file=sys.stderr)
-        return 2
+        print(f"crawler: the agent raised {type(error).__name__}: {error}", file=sys.stderr)
+        print(f"crawler: {hint_for(error)}", file=sys.stderr)
+        return 1
 
 
 def _run(args) -> int:

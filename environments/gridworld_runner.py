@@ -172,7 +172,11 @@ def value_frames(args, mdp, limit: int = 101) -> list:
     frames = []
     for count in counts:
         values, qvalues, policy = collect(cls(mdp, args.discount, count), mdp)
-        frames.append(grid_frame(values, qvalues, policy, f"after {count} iterations"))
+        frames.append(
+            grid_frame(
+                values, qvalues, policy, f"after {count} iteration{'s' if count != 1 else ''}"
+            )
+        )
     return frames
 
 
@@ -208,12 +212,19 @@ def main(argv=None) -> int:
         else:
             import traceback
 
-            where = traceback.extract_tb(error.__traceback__)[-1]
+            from environments.python2 import hint_for
+
+            if isinstance(error, SyntaxError):
+                text, where = error.msg, f"{error.filename}, line {error.lineno}"
+            else:
+                frame = traceback.extract_tb(error.__traceback__)[-1]
+                text, where = error, f"{frame.filename}, line {frame.lineno}"
             print(
-                f"gridworld: the agent raised {type(error).__name__}: {error} "
-                f"({where.filename}, line {where.lineno})",
+                f"gridworld: the agent raised {type(error).__name__}: {text} ({where})",
                 file=sys.stderr,
             )
+            if hint_for(error):
+                print(f"gridworld: {hint_for(error)}", file=sys.stderr)
         return 1
 
 
@@ -223,7 +234,14 @@ def _run(args, mdp, environment, rng) -> int:
     has_values = hasattr(agent, "getValue")
     if has_values and args.agent != "q":
         values, qvalues, policy = collect(agent, mdp)
-        print(text.values_grid(mdp, values, policy, f"Values after {args.iterations} iterations"))
+        print(
+            text.values_grid(
+                mdp,
+                values,
+                policy,
+                f"Values after {args.iterations} iteration{'s' if args.iterations != 1 else ''}",
+            )
+        )
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
     frames = []
     on_step = None
@@ -249,7 +267,14 @@ def _run(args, mdp, environment, rng) -> int:
         return 0
     values, qvalues, policy = collect(agent, mdp)
     if args.agent == "q":
-        print(text.values_grid(mdp, values, policy, f"Values after {args.episodes} episodes"))
+        print(
+            text.values_grid(
+                mdp,
+                values,
+                policy,
+                f"Values after {args.episodes} episode{'s' if args.episodes != 1 else ''}",
+            )
+        )
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:

@@ -228,12 +228,90 @@ show(frameFromHash(D.frames.length));
 """
 
 
+def nice_ticks(low: float, high: float, count: int = 5) -> list[float]:
+    """Round numbers (1, 2 or 5 times a power of ten apart) from ``low`` to ``high``."""
+    import math
+
+    span = high - low
+    if not span > 0:
+        return [low]
+    raw = span / count
+    power = 10 ** math.floor(math.log10(raw))
+    step = next(m * power for m in (1, 2, 5, 10) if m * power >= raw)
+    first = math.ceil(low / step - 1e-9)
+    ticks = []
+    k = first
+    while k * step <= high + step * 1e-9:
+        ticks.append(round(k * step, 12))
+        k += 1
+    return ticks
+
+
+def curve_svg(curve: list[dict], width: int = 640, height: int = 220) -> str:
+    """The learning curve (velocity against training steps) as a static SVG, with numbered
+    axes: tick labels have the class ``x-tick`` or ``y-tick``."""
+    if not curve:
+        return "<svg id='curve' width='0' height='0'></svg>"
+    left, right, top, bottom = 56, 12, 24, 40
+    steps = [point["step"] for point in curve]
+    speeds = [point["velocity"] for point in curve]
+    low, high = min(0.0, min(speeds)), max(0.1, max(speeds))
+    last = max(steps) or 1
+
+    def x(step):
+        return left + (width - left - right) * step / last
+
+    def y(value):
+        return height - bottom - (height - bottom - top) * (value - low) / (high - low)
+
+    parts = [
+        f"<svg id='curve' width='{width}' height='{height}' font-size='11'>",
+        f"<text x='{left}' y='14'>velocity (units per action) against training steps</text>",
+        f"<line x1='{left}' y1='{top}' x2='{left}' y2='{height - bottom}' stroke='#555'/>",
+        f"<line x1='{left}' y1='{height - bottom}' x2='{width - right}' "
+        f"y2='{height - bottom}' stroke='#555'/>",
+    ]
+    for tick in nice_ticks(low, high):
+        at = y(tick)
+        parts.append(
+            f"<line x1='{left - 4}' y1='{at:.1f}' x2='{left}' y2='{at:.1f}' stroke='#555'/>"
+        )
+        parts.append(
+            f"<text class='y-tick' x='{left - 6}' y='{at + 4:.1f}' text-anchor='end'>"
+            f"{tick:g}</text>"
+        )
+    for tick in nice_ticks(0, last):
+        at = x(tick)
+        bottom_y = height - bottom
+        parts.append(
+            f"<line x1='{at:.1f}' y1='{bottom_y}' x2='{at:.1f}' y2='{bottom_y + 4}' stroke='#555'/>"
+        )
+        parts.append(
+            f"<text class='x-tick' x='{at:.1f}' y='{bottom_y + 16}' text-anchor='middle'>"
+            f"{tick:g}</text>"
+        )
+    parts.append(
+        f"<text x='{(left + width - right) / 2:.0f}' y='{height - 6}' text-anchor='middle'>"
+        "training steps</text>"
+    )
+    if low < 0 < high:
+        parts.append(
+            f"<line x1='{left}' y1='{y(0):.1f}' x2='{width - right}' y2='{y(0):.1f}' "
+            "stroke='#999' stroke-dasharray='3,3'/>"
+        )
+    points = " ".join(f"{x(s):.1f},{y(v):.1f}" for s, v in zip(steps, speeds))
+    parts.append(f"<polyline points='{points}' fill='none' stroke='#3b6fb6' stroke-width='2'/>")
+    parts.append("</svg>")
+    return "".join(parts)
+
+
 def crawler_page(frames: list[dict], curve: list[dict], title: str, path: str) -> None:
-    """``frames``: ``{"x", "body": corners, "limbs": [shoulder, elbow, tip], "action"}``."""
+    """``frames``: ``{"x", "body": corners, "limbs": [shoulder, elbow, tip], "action"}``;
+    ``curve``: ``{"step", "velocity"}`` points, drawn with numbered axes."""
     body = (
         "<div id='controls'>frame <input type='range' id='frame' min='0' value='0'> "
         "action <span id='action'></span>, distance <span id='distance'></span> units"
-        "</div><svg id='robot'></svg><h2>Learning curve</h2><svg id='curve'></svg>"
+        "</div><svg id='robot'></svg><h2>Learning curve</h2>" + curve_svg(curve)
     )
     with open(path, "w", encoding="utf-8") as handle:
         handle.write(_page(title, body, {"frames": frames, "curve": curve}, _CRAWLER_JS))

@@ -243,7 +243,11 @@ def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path, vi_in
     assert pictures == ["q1-03-vertical-bridge.png"]  # the first failed test of q1
     assert (tmp_path / "feedback" / pictures[0]).read_bytes()[:4] == b"\x89PNG"
     assert "picture: feedback/q1-03-vertical-bridge.png" in result.stdout
-    assert "expected" in result.stdout and "yours" in result.stdout and "differ: " in result.stdout
+    assert (
+        "expected" in result.stdout
+        and "yours" in result.stdout
+        and " differences, in " in result.stdout
+    )
     quiet = cli(
         "--student-dir",
         vi_in_place,

@@ -82,7 +82,7 @@ def test_an_agent_wrong_at_one_state_is_told_where(cli, vi_wrong_one_state):
     tests = report_of(result)["questions"][0]["tests"]
     first = tests[0]  # the column 10 / _ / S / _ / -10: (0, 0) is the -10 exit
     assert not first["passed"]
-    assert first["message"].startswith("after 1 iterations: V((0, 0)): expected -10, got 0")
+    assert first["message"].startswith("after 1 iteration: V((0, 0)): expected -10, got 0")
     # Every grid but the vertical bridge (whose (0, 0) is a wall) catches it.
     assert [t["id"] for t in tests if t["passed"]] == ["03-vertical-bridge.json"]
 
@@ -93,7 +93,7 @@ def test_in_place_updates_are_caught(cli, vi_in_place):
     report = report_of(result)
     assert report["score"] < report["max_score"]
     messages = [t["message"] for t in report["questions"][0]["tests"] if not t["passed"]]
-    assert any("after 2 iterations" in m or "after 1 iterations" in m for m in messages)
+    assert any("after 2 iterations" in m or "after 1 iteration:" in m for m in messages)
 
 
 def test_text_report_shows_pass_fail_and_total(cli):

@@ -18,9 +18,9 @@ import time
 import zipfile
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
+from autograder.display import plural
 from autograder.errors import GraderError
 from autograder.paths import ROOT, find_agent_folder, shown
-from autograder.report import plural
 
 HELP = "grade a folder of submissions into a CSV"
 

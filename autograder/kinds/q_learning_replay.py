@@ -139,7 +139,8 @@ def grade(test, session) -> Outcome:
     hint = mistake_hint(data, position, outputs[position], mismatches)
     if hint:
         message += f"\nhint: {hint}"
-    return Outcome(False, message, details={"checkpoint": position, "actual": outputs[position]})
+    details = {"checkpoint": position, "actual": outputs[position], "mismatches": mismatches}
+    return Outcome(False, message, details=details)
 
 
 # -- generation ----------------------------------------------------------------------

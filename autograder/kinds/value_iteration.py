@@ -10,6 +10,7 @@ reads every state's value, every legal action's Q-value and the greedy action.
 from __future__ import annotations
 
 from autograder import compare
+from autograder.display import plural
 from autograder.kinds import _common
 from autograder.results import Outcome
 
@@ -50,7 +51,7 @@ def work(payload: dict, ctx) -> dict:
             iterations,
             *extra,
         )
-        ctx.doing = f"reading the agent after {iterations} iterations"
+        ctx.doing = f"reading the agent after {plural(iterations, 'iteration')}"
         outputs.append(_common.read_agent(agent, ctx, states, mdp.getPossibleActions))
     return {"checkpoints": outputs}
 
@@ -62,13 +63,14 @@ def grade(test, session) -> Outcome:
         data["checkpoints"],
         outputs,
         compare.tolerance_of(data),
-        lambda position, checkpoint: f"after {checkpoint['iterations']} iterations",
+        lambda position, checkpoint: f"after {plural(checkpoint['iterations'], 'iteration')}",
         hide_expected=session.hide_expected,
     )
     if failing is None:
         return Outcome(True)
     message, position, mismatches = failing
-    return Outcome(False, message, details={"checkpoint": position, "actual": outputs[position]})
+    details = {"checkpoint": position, "actual": outputs[position], "mismatches": mismatches}
+    return Outcome(False, message, details=details)
 
 
 def skeleton(data: dict) -> dict:
