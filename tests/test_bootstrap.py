@@ -122,6 +122,7 @@ def test_every_documented_command_sets_itself_up_first(monkeypatch, capsys, tmp_
     need numpy, pymunk or matplotlib (on a fresh clone they cannot run without it)."""
     from autograder import cli
     from environments import crawler_runner, gridworld_runner
+    from environments.pacman import runner as pacman_runner
 
     def refuse(dev=False, verbose=False):
         raise bootstrap.SetupFailed("no network here")
@@ -138,6 +139,7 @@ def test_every_documented_command_sets_itself_up_first(monkeypatch, capsys, tmp_
         ],
         "gridworld": [lambda: gridworld_runner.main(["-a", "value", "-i", "5"])],
         "crawler": [lambda: crawler_runner.main(["--steps", "10"])],
+        "pacman": [lambda: pacman_runner.main(["-n", "1"])],
     }
     for program, calls in commands.items():
         for call in calls:
