@@ -198,3 +198,26 @@ def test_every_output_of_a_grading_run_gets_one_mode(vi_in_place, tmp_path, umas
     root = hasattr(os, "geteuid") and os.geteuid() == 0
     wanted = 0o600 if root else 0o666 & ~umask
     assert set(modes.values()) == {wanted}, {k: oct(v) for k, v in modes.items()}
+
+
+@posix_only
+def test_a_root_grader_with_a_strict_umask_still_reads_the_submission(tmp_path):
+    """As root the worker runs as another user on a copy of the submission: under umask
+    077 that copy's folders must still be readable to it (a correct file scored 0 as
+    "file not found")."""
+    import subprocess
+    import sys
+
+    if not (hasattr(os, "geteuid") and os.geteuid() == 0):
+        pytest.skip("the copy for another user is made only by a root grader")
+    result = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "autograder.py"), "--no-pictures"]
+        + ["--student-dir", os.path.join(ROOT, "reference"), "-q", "q1", "--json", "-"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=lambda: os.umask(0o077),
+    )
+    report = json.loads(result.stdout)
+    assert report["score"] == report["max_score"] == 6, result.stdout

@@ -21,7 +21,7 @@ import time
 from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import Limits
-from autograder.sandbox.slot import Slot, copy_submission
+from autograder.sandbox.slot import Slot, copy_submission, readable_folder
 from autograder.sandbox.slot import take as take_slot
 
 START_TIMEOUT_S = 60.0  # for a new worker to say hello (outside any test's time limit)
@@ -121,7 +121,7 @@ class Worker:
         if self.slot is not None:
             try:
                 name = os.path.basename(os.path.normpath(self.original_dir)) or "submission"
-                os.mkdir(os.path.join(self.slot.folder, "agent"), 0o755)
+                readable_folder(os.path.join(self.slot.folder, "agent"))
                 self.agent_dir = os.path.join(self.slot.folder, "agent", name)
                 self.slot.skipped = copy_submission(self.original_dir, self.agent_dir)
                 self.framework = framework_copy(os.path.join(self.slot.folder, RUNTIME))

@@ -292,6 +292,13 @@ def _scan(folder: str) -> list:
 
 
 # -- the submission's copy -------------------------------------------------------------
+def readable_folder(path: str) -> None:
+    """A new folder the worker's user can list, whatever the umask (077 would make it
+    root's alone, and a correct submission would score 0 as "file not found")."""
+    os.mkdir(path, 0o755)
+    os.chmod(path, 0o755)
+
+
 def copy_submission(source: str, target: str) -> list[str]:
     """Copy the agent folder ``source`` to ``target`` as root without trusting it: every
     folder and file opened without following links, only folders and regular files
@@ -301,7 +308,7 @@ def copy_submission(source: str, target: str) -> list[str]:
     flags = os.O_RDONLY | os.O_DIRECTORY | getattr(os, "O_NOFOLLOW", 0)
     top = os.open(source, flags)
     try:
-        os.mkdir(target, 0o755)
+        readable_folder(target)
         _copy_folder(top, target, "", 0, budget, skipped)
     finally:
         os.close(top)
@@ -328,7 +335,7 @@ def _copy_folder(fd: int, target: str, shown: str, depth: int, budget, skipped) 
                 skipped.append(f"{where}/ (cannot be opened)")
                 continue
             try:
-                os.mkdir(os.path.join(target, name), 0o755)
+                readable_folder(os.path.join(target, name))
                 _copy_folder(
                     inner, os.path.join(target, name), where + "/", depth + 1, budget, skipped
                 )
