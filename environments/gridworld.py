@@ -185,9 +185,11 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         self._states = [TERMINAL_STATE] + cells
         self._open = frozenset(cells)
         self._exits = {c: self.cell(*c) for c in cells if isinstance(self.cell(*c), float)}
-        self._actions = {c: (EXIT,) if c in self._exits else MOVES for c in cells}
+        self._actions: dict[object, tuple[str, ...]] = {
+            c: (EXIT,) if c in self._exits else MOVES for c in cells
+        }
         self._actions[TERMINAL_STATE] = ()
-        self._transitions = {}
+        self._transitions: dict = {}
 
     # -- the grid ------------------------------------------------------------------
     def cell(self, x: int, y: int):

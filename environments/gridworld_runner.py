@@ -201,8 +201,9 @@ def main(argv=None) -> int:
         from environments.classic import util
         from environments.loading import AgentFileMissing
 
-        if bootstrap.missing_dependency(error):
-            message = bootstrap.not_installed(bootstrap.missing_dependency(error), error)
+        missing = bootstrap.missing_dependency(error)
+        if missing:
+            message = bootstrap.not_installed(missing, error)
             print(f"gridworld: {message}", file=sys.stderr)
             return 2
         if isinstance(error, util.NotDefinedError):
@@ -243,7 +244,7 @@ def _run(args, mdp, environment, rng) -> int:
             )
         )
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
-    frames = []
+    frames: list = []
     on_step = None
     if args.html and args.agent == "q":
         from environments.html import grid_frame

@@ -133,7 +133,7 @@ class GridworldEnv(gymnasium.Env):
 
     def _model(self) -> dict:
         """``P[s][a] = [(probability, next_observation, reward, terminated), ...]``."""
-        model = {}
+        model: dict = {}
         for observation, state in enumerate(self.states):
             model[observation] = rows = {}
             for action, name in enumerate(self.ACTIONS):
@@ -359,7 +359,7 @@ class PacmanEnv(gymnasium.Env):
         self.num_ghosts = num_ghosts
         tables = self.board.tables
         shape = (len(self.CHANNELS), tables.height, tables.width)
-        self.observation_space = spaces.Box(0, 1, shape=shape, dtype=np.uint8)
+        self.observation_space: spaces.Box = spaces.Box(0, 1, shape=shape, dtype=np.uint8)
         self.action_space = spaces.Discrete(len(self.ACTIONS))
         self.render_mode = render_mode
         self._walls = np.zeros(shape[1:], dtype=np.uint8)

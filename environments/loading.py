@@ -69,6 +69,7 @@ def load_agent_module(agent_dir: str, name: str):
     if not os.path.isfile(path):
         raise AgentFileMissing(path)
     spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None  # a .py file always has both
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     try:

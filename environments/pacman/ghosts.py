@@ -45,7 +45,7 @@ def draw(distribution, rng=random):
     return pairs[-1][0]
 
 
-_UNIFORM = {}
+_UNIFORM: dict[int, tuple[float, ...]] = {}
 
 
 def _uniform_thresholds(count):

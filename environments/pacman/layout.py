@@ -252,7 +252,7 @@ class BoardTables:
         self.initial_food = 0
         for position in layout.food.asList():
             self.initial_food |= self.food_bit[position]
-        self._grids = {}
+        self._grids: dict[int, Grid] = {}
 
     def food_grid(self, mask: int) -> Grid:
         """A fresh :class:`Grid` of the food in ``mask``."""

@@ -73,7 +73,7 @@ def train_and_test(
     each training game (for progress)."""
     random.seed(seed)
     team = make_ghosts(ghost, num_ghosts)
-    outcome = {"training": [], "tests": []}
+    outcome: dict[str, list] = {"training": [], "tests": []}
     for number in range(1, training + 1):
         result = play.play_game(board, agent, team, number=number, training=True)
         outcome["training"].append({"score": result.score, "win": result.win})
