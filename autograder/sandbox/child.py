@@ -50,7 +50,7 @@ class _Capture:
 
     def __init__(self, limit: int = OUTPUT_CHARS):
         self.limit = limit
-        self.parts = []
+        self.parts: list[str] = []
         self.kept = 0
         self.dropped = 0
 
@@ -85,7 +85,7 @@ class Context:
 
     def __init__(self, agent_dir: str, notify=None):
         self.agent_dir = agent_dir
-        self.doing = None
+        self.doing: str | None = None
         self.agent_ran = False  # whether this request has loaded (run) agent code yet
         self.notify = notify or (lambda message: None)  # sends a message to the grader
         self.skip_modules = {}  # agent files that did not load in time before: their limit
@@ -455,7 +455,7 @@ def _short_repr(value) -> str:
 _AGENT_CAUSED = (MemoryError, RecursionError, StudentError)
 
 
-def _framework_fault(error: BaseException, agent_dir: str) -> bool:
+def _framework_fault(error: BaseException | None, agent_dir: str) -> bool:
     """True when ``error``, raised before the request ran any agent code, is a failure of
     the framework's own code: an ordinary exception whose traceback (and whatever it was
     raised while handling) runs through the framework's and the interpreter's files only,
@@ -503,7 +503,7 @@ def _framework_message(error: BaseException, during: str) -> str:
     return f"{message} (at {where})" if where else message
 
 
-def _student_where(filename: str, lineno: int, agent_dir: str) -> str:
+def _student_where(filename: str, lineno: int | None, agent_dir: str) -> str:
     name = os.path.join(os.path.basename(agent_dir), _bounded(os.path.basename(filename), 100))
     return f"{name}, line {lineno}"
 

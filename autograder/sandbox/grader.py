@@ -17,6 +17,7 @@ import subprocess
 import sys
 import threading
 import time
+from typing import IO, Any
 
 from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
 from autograder.sandbox import channel, isolation
@@ -115,9 +116,10 @@ class Worker:
         self.framework = ROOT  # where the worker imports the framework from
         self.user = None  # (uid, gid) the worker runs as; None: the grader's
         self.slot: Slot | None = None
-        if gives_up_root(self.limits, self.platform) and os.path.isdir(self.original_dir):
+        user = self.limits.drop_to_user
+        if user and gives_up_root(self.limits, self.platform) and os.path.isdir(self.original_dir):
             hide_project()
-            self.slot = take_slot(self.limits.drop_to_user)
+            self.slot = take_slot(user)
         if self.slot is not None:
             try:
                 name = os.path.basename(os.path.normpath(self.original_dir)) or "submission"
@@ -129,13 +131,13 @@ class Worker:
                 self.slot.close()
                 raise
             self.user = (self.slot.uid, self.slot.gid)
-        self.process = None
-        self._requests = None
-        self._responses = None
-        self._stderr = None
-        self._cpu_limit = None
-        self._job = None
-        self._watch = None
+        self.process: subprocess.Popen[bytes] | None = None
+        self._requests: IO[bytes] | None = None
+        self._responses: queue.Queue[tuple[str, Any]] = queue.Queue()  # a new one per worker
+        self._stderr: _Tail | None = None
+        self._cpu_limit: float | None = None
+        self._job: Any = None  # isolation.windows_job's (Windows)
+        self._watch: isolation.MemoryWatch | None = None
         self.enforced: set[str] | None = None  # what the last worker said it enforces
         self.loading = None  # the agent file the worker said it is loading, if any
 
@@ -145,14 +147,14 @@ class Worker:
         settings.update(self.platform.worker_settings)
         arguments = [sys.executable, "-I", "-c", _BOOT, self.framework, self.agent_dir]
         arguments.append(json.dumps(settings))
-        options = {}
+        options: dict[str, Any] = {}
         if self.platform.process_groups:
             options["start_new_session"] = True
-        elif os.name == "nt":  # pragma: no cover - Windows only
+        elif sys.platform == "win32":  # pragma: no cover - Windows only
             options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
         if self.slot is not None:
             options["env"] = _worker_environment(self.slot)
-        self.process = subprocess.Popen(
+        self.process = process = subprocess.Popen(
             arguments,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
@@ -163,20 +165,19 @@ class Worker:
         self._job = None
         if self.platform.job_objects:  # pragma: no cover - Windows only
             self._job = isolation.windows_job(
-                self.process.pid, self.limits.memory_mb, self.limits.processes
+                process.pid, self.limits.memory_mb, self.limits.processes
             )
         self._watch = None
         self.enforced = None
-        self._requests = self.process.stdin
-        self._stderr = _Tail(self.process.stderr)
+        self._requests = process.stdin
+        self._stderr = _Tail(process.stderr)
         self._responses = queue.Queue()
-        threading.Thread(
-            target=_pump, args=(self.process.stdout, self._responses), daemon=True
-        ).start()
+        threading.Thread(target=_pump, args=(process.stdout, self._responses), daemon=True).start()
 
-    def _granted(self, worker_says: list) -> None:
+    def _granted(self, worker_says: object) -> None:
         """Record what the new worker enforces, add what the grader enforces from outside,
         and start watching memory where nothing else limits it."""
+        assert self.process is not None  # a started worker's hello
         said = worker_says if isinstance(worker_says, list) else []
         enforced = {name for name in said if isinstance(name, str)}
         if self.platform.process_groups:

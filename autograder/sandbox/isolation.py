@@ -72,7 +72,7 @@ POSIX_ONLY_FUNCTIONS = ("fork", "forkpty", "killpg", "setsid", "setuid", "setgid
 def pretend_windows() -> None:
     """Make this interpreter lack what Windows lacks (portable mode only)."""
     for name in POSIX_ONLY_MODULES:
-        sys.modules[name] = None  # a later import raises ImportError
+        sys.modules[name] = None  # type: ignore[assignment]  # a later import raises ImportError
     for name in POSIX_ONLY_FUNCTIONS:
         if hasattr(os, name):
             delattr(os, name)
@@ -207,7 +207,7 @@ def process_users() -> dict[int, frozenset[int]]:
     """``{pid: its user ids}`` (real, effective, saved, file system) of every live process
     (Linux; empty elsewhere). A process that changed its user is not dumpable and /proc
     shows it as root's, so the status file is read, not the folder's owner."""
-    users = {}
+    users: dict[int, frozenset[int]] = {}
     if not os.path.isdir("/proc/self"):
         return users
     for name in os.listdir("/proc"):
