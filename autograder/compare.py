@@ -9,6 +9,7 @@ that is missing is a mismatch that names the item, never its expected value.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from autograder.display import describe_output, format_number, show_state
 from autograder.protocol import decode_state
@@ -32,10 +33,10 @@ def close(actual, expected: float, tolerance: tuple[float, float]) -> bool:
 @dataclass
 class Mismatch:
     what: str  # "value", "qvalue", "policy", "weight", "probability", "reward"
-    state: object
-    action: object
-    expected: object
-    actual: object
+    state: Any
+    action: Any
+    expected: Any
+    actual: Any
 
     def describe(self, hide_expected: bool = False) -> str:
         state = show_state(self.state) if self.what not in ("probability", "reward") else None
@@ -84,7 +85,7 @@ ORDER = ("values", "qvalues", "policy", "weights", "model")
 def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> list[Mismatch]:
     """Every difference between a checkpoint's expectations and indexed outputs, the
     lists compared in ``order`` (the first difference is the one a report shows)."""
-    found = {name: [] for name in ORDER}
+    found: dict[str, list[Mismatch]] = {name: [] for name in ORDER}
     mismatches = found["values"]
     for entry in expected.get("values", []):
         key = decode_state(entry["state"])

@@ -203,6 +203,8 @@ class ProgressLine:
 def _windows_console_colors() -> bool:  # pragma: no cover - Windows only
     """Turn on escape sequences in this Windows console; False where that is refused (an
     old console would print them as text)."""
+    if sys.platform != "win32":
+        return False
     try:
         import ctypes
 

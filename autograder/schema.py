@@ -153,10 +153,10 @@ def _check(value, schema: dict, root: dict, field: str) -> None:
         for key in schema.get("required", ()):
             if key not in value:
                 raise SchemaViolation(_join(field, key), "is required but missing")
-        names = schema.get("propertyNames")
-        if names is not None:
+        key_schema = schema.get("propertyNames")
+        if key_schema is not None:
             for key in value:
-                _check(key, names, root, _join(field, "(a key)"))
+                _check(key, key_schema, root, _join(field, "(a key)"))
         properties = schema.get("properties", {})
         extra = schema.get("additionalProperties", True)
         for key, item in value.items():

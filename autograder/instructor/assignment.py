@@ -117,15 +117,15 @@ def run(line: str, scratch: str, reference_dir: str, quick: bool) -> list[str]:
 def check(test_dir: str, questions, reference_dir: str, jobs: int = 2) -> int:
     """Raise GraderError at the first question whose write-up is missing or wrong, or
     shows a command that does not run; the number of commands run."""
-    work = {}  # a command shown twice (as text and as a picture) runs once
+    by_line = {}  # a command shown twice (as text and as a picture) runs once
     for question in questions:
         found, problems = problems_of(test_dir, question)
         if problems:
             raise GraderError("; ".join(problems), shown(found.path))
         for command in found.commands:
-            if command.line not in work or command.block == "picture":
-                work[command.line] = (found, command)
-    work = list(work.values())
+            if command.line not in by_line or command.block == "picture":
+                by_line[command.line] = (found, command)
+    work = list(by_line.values())
     with tempfile.TemporaryDirectory() as scratch:
 
         def smoke(item):

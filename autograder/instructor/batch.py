@@ -154,7 +154,7 @@ def why_questions_failed(report: dict) -> str:
     as ``q1, q4: message``; a message must be shared by at least two tests, so that a
     single wrong number is not taken for a reason. "" when there is none."""
     by_message: dict[str, list[str]] = {}
-    tests = {}
+    tests: dict = {}
     for question in report["questions"]:
         if not question["tests"] or any(t["passed"] for t in question["tests"]):
             continue

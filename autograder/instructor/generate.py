@@ -45,7 +45,7 @@ def build_test(
     data = {"schema": "rlgrade.test/1"}
     data.update({key: value for key, value in spec.items() if key != "file"})
     try:
-        kind = kinds.get(data.get("kind"))
+        kind = kinds.get(data["kind"])
     except KeyError:
         raise GraderError(f"unknown kind {data.get('kind')!r}", where, "kind") from None
     data = kind.skeleton(kind.from_spec(data))

@@ -23,7 +23,7 @@ def record_gridworld(mdp, seed: int, steps: int) -> list:
 
     rng = random.Random(seed)
     environment = GridworldEnvironment(mdp, rng=rng)
-    transitions = []
+    transitions: list = []
     while len(transitions) < steps:
         state = environment.getCurrentState()
         actions = environment.getPossibleActions(state)

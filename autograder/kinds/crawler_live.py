@@ -60,7 +60,8 @@ def train_and_evaluate(cls, payload: dict, ctx, curve_every: int = 0, taken=None
     spec = dict(payload["agent"])
     spec.setdefault("numTraining", 10**9)  # the crawler has no episodes to count
     agent = q_learning_replay.make_agent(ctx, cls, spec, env.getPossibleActions)
-    curve, window = [], 0.0
+    curve: list = []
+    window = 0.0
     for step in range(1, payload["steps"] + 1):
         state = env.getCurrentState()
         action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)

@@ -29,7 +29,8 @@ def work(payload: dict, ctx) -> dict:
 
 def simulate(data: dict, count: int, use_returns: bool) -> dict:
     discount = data["agent"]["discount"]
-    sums, visits = {}, {}
+    sums: dict = {}
+    visits: dict = {}
     for episode in data["episodes"][:count]:
         future = 0.0
         for transition in reversed(episode):

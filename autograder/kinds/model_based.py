@@ -68,7 +68,9 @@ def work(payload: dict, ctx) -> dict:
 
 def simulate(data: dict, count: int, normalize: str) -> dict:
     """T^ with counts normalized per (s, a) (right), per state, or over everything."""
-    counts, per_pair, per_state = {}, {}, {}
+    counts: dict = {}
+    per_pair: dict = {}
+    per_state: dict = {}
     total = 0
     for transition in _passive.flat({"episodes": data["episodes"][:count]}):
         s, a, t, _ = _passive.decoded(transition)

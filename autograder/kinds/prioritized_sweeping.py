@@ -29,7 +29,7 @@ def sweep(mdp, discount: float, iterations: int, theta: float, order) -> dict:
 
     states = mdp.getStates()
     values = {s: 0.0 for s in states}
-    predecessors = {s: [] for s in states}
+    predecessors: dict = {s: [] for s in states}
     for s in states:
         for a in mdp.getPossibleActions(s):
             for t, p in mdp.getTransitionStatesAndProbs(s, a):
