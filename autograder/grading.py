@@ -144,9 +144,9 @@ class Session:
         if self.budget is not None and self.budget.remaining() < wall:
             wall, capped = max(0.0, self.budget.remaining()), True
             limit = min(limit, wall)
-        if capped and wall <= 0.05:
-            self.budget_reached = True
-            return self.accept(test, _error_response("timeout", self.budget.message))
+            if wall <= 0.05:
+                self.budget_reached = True
+                return self.accept(test, _error_response("timeout", self.budget.message))
         if self.hung_modules:
             request["skip_modules"] = dict(self.hung_modules)
         response = self.worker.call(request, wall, cpu_s=limit, on_progress=self._progress_of(test))
@@ -289,7 +289,7 @@ def grade_question(
         else:
             _hook(session, "begin_test")(test)
             outcome = judge(test, session)
-            if getattr(session, "budget_reached", False):
+            if budget is not None and getattr(session, "budget_reached", False):
                 outcome, out_of_budget = Outcome(False, budget.message, outcome.output), True
             elif not outcome.passed and outcome.graded:
                 outcome.message = _feedback(
@@ -386,7 +386,7 @@ def grade(questions: list[Question], options: Options, on_question=None, observe
         session.close()
     notes = list(options.notes) + ([note] if note else [])
     cut = sum(test.budget_reached for question in results for test in question.tests)
-    if cut:
+    if cut and budget is not None:
         count = sum(len(question.tests) for question in results)
         notes.append(
             f"the total time limit of {budget.seconds:g} s was reached: {cut} of {count} "
