@@ -351,8 +351,8 @@ def as_junit(report: Report) -> str:
     for element in root.iter():  # XML 1.0 allows no control character but tab and newline
         if element.text:
             element.text = printable(element.text)
-        for name, value in element.attrib.items():
-            element.set(name, printable(value))
+        for key, text in element.attrib.items():
+            element.set(key, printable(text))
     return ET.tostring(root, encoding="unicode", xml_declaration=True) + "\n"
 
 

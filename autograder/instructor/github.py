@@ -69,7 +69,7 @@ def whole(value: float):
     return int(value) if float(value).is_integer() else value
 
 
-def classroom_steps(questions) -> str:
+def classroom_steps(questions) -> tuple[str, str, str]:
     steps, runners, env = [], [], []
     for question in questions:
         ident = question.id.lower()
