@@ -117,6 +117,12 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
     )
     parser.add_argument("--list", action="store_true", help="list the questions and exit")
     parser.add_argument(
+        "--course",
+        metavar="FILE",
+        help="the course file to follow (a path, a profile's name such as classic-2025, "
+        "or 'none'; default: course.json beside autograder.py, if there is one)",
+    )
+    parser.add_argument(
         "--about", metavar="QUESTION", help="print what a question asks (its write-up) and exit"
     )
     parser.add_argument(
@@ -278,13 +284,27 @@ def _peek_test_dir(argv):
     return TEST_DIR
 
 
+def _course(args):
+    """The course file grading follows (``--course``, else course.json), or None."""
+    from autograder import course
+
+    return course.active(getattr(args, "course", None))
+
+
 def _list(args) -> int:
     from autograder import discovery
     from autograder.report import points
 
-    for qid, title, value in discovery.question_titles(args.test_dir or TEST_DIR):
+    test_dir = args.test_dir or TEST_DIR
+    found = _course(args)
+    if found is None:
+        rows = [(q, t, v, False) for q, t, v in discovery.question_titles(test_dir)]
+    else:
+        rows = found.titles(test_dir)
+    for qid, title, value, extra in rows:
         unit = "point " if value == 1 else "points"
-        print(f"{qid:<6} {points(value):>4} {unit}  {title}")
+        extra = " (extra credit)" if extra else ""
+        print(f"{qid:<6} {points(value):>4} {unit}  {title}{extra}")
     return EXIT_PASSED
 
 
@@ -292,6 +312,19 @@ def _about(args) -> int:
     from autograder import discovery, writeup
 
     test_dir = args.test_dir or TEST_DIR
+    course = _course(args)
+    if course is not None:
+        entry = course.entry(args.about)
+        if entry is None:
+            raise GraderError(f"no question {args.about!r}; the questions: {' '.join(course.ids)}")
+        question = course.questions(test_dir, [entry.id])[0]
+        found = course.writeup(test_dir, question)
+        if found is None:
+            raise GraderError(
+                "this question has no write-up", shown(writeup.path_of(test_dir, entry.source))
+            )
+        sys.stdout.write(writeup.to_terminal(found))
+        return EXIT_PASSED
     ids = discovery.question_ids(test_dir)
     if args.about not in ids:
         raise GraderError(f"no question {args.about!r}; the questions: {' '.join(ids)}")
@@ -324,10 +357,15 @@ def _grade(args, started: float | None = None) -> int:
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
     student_dir = find_agent_folder(student_dir)
+    course = None
     if args.test:
         questions = [discovery.single_test(args.test)]
     else:
-        questions = discovery.discover(args.test_dir or TEST_DIR, _selected(args))
+        course = _course(args)
+        if course is None:
+            questions = discovery.discover(args.test_dir or TEST_DIR, _selected(args))
+        else:
+            questions = course.questions(args.test_dir or TEST_DIR, _selected(args))
     notes = []
     if args.hidden is not None:
         from autograder import hidden
@@ -364,6 +402,7 @@ def _grade(args, started: float | None = None) -> int:
         notes=notes,
     )
     result = grading.grade(questions, options, observer=text)
+    result.course = course
     text.total(result)
     if args.json:
         report.write_json(result, args.json)
@@ -372,7 +411,10 @@ def _grade(args, started: float | None = None) -> int:
     if args.html:
         from autograder import writeup
 
-        pages = writeup.html_fragments(args.test_dir or TEST_DIR, [q.id for q in questions])
+        if course is None:
+            pages = writeup.html_fragments(args.test_dir or TEST_DIR, [q.id for q in questions])
+        else:
+            pages = course.writeups_html(args.test_dir or TEST_DIR, questions)
         report.write_html(result, args.html, writeups=pages)
     if args.markdown:
         report.write_markdown(result, args.markdown)

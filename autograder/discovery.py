@@ -46,6 +46,14 @@ class Question:
     depends_on: list[str] = field(default_factory=list)
     tests: list[TestCase] = field(default_factory=list)
     path: str | None = None
+    # Set by a course file (autograder.course): the folder this question grades when the
+    # course numbers it otherwise (id), whether it is extra credit, the question as its
+    # folder has it, and whether a failed hidden test's expected values are kept for an
+    # entry shown after the due date.
+    source: str = ""
+    extra_credit: bool = False
+    origin: Question | None = None
+    reveal_expected: bool = False
 
 
 def natural_key(text: str):

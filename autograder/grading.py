@@ -102,6 +102,7 @@ class Session:
         self.budget_reached = False  # the run's budget cut the current test short
         self.hung_modules: dict[str, float] = {}  # agent files that loaded past a limit
         self.on_progress = on_progress  # (test, progress or None, elapsed_s), as it runs
+        self.answers: list = []  # the current test's checked answers, in order
 
     @property
     def hide_expected(self) -> bool:
@@ -114,6 +115,7 @@ class Session:
         self.current = test
         self.output = ""
         self.budget_reached = False
+        self.answers = []
 
     def own_limit(self, test) -> float:
         """The test's time limit: ``--timeout``, else the one its file stores."""
@@ -178,7 +180,9 @@ class Session:
             if error.get("class") == "framework":
                 raise NotGraded(bounded(error.get("message") or "the worker's framework failed"))
             raise TestFailed(error_message(error, kind.exception_hint(error)))
-        return checked_answer(kind, response.get("result"))
+        answer = checked_answer(kind, response.get("result"))
+        self.answers.append(answer)
+        return answer
 
     def _progress_of(self, test):
         if self.on_progress is None:
@@ -307,7 +311,10 @@ def grade_question(
             details=outcome.details,
             budget_reached=out_of_budget,
             graded=outcome.graded,
+            hidden=test.hidden,
         )
+        if test.hidden and question.reveal_expected and outcome.graded and not outcome.passed:
+            result.revealed_message = revealed(test, session)
         results.append(result)
         if on_test is not None:
             on_test(question, result)
@@ -320,7 +327,42 @@ def grade_question(
         tests=results,
         note=skip_reason,
         duration_s=time.perf_counter() - started,
+        source=question.source,
+        extra_credit=question.extra_credit,
     )
+
+
+class _ReplaySession:
+    """The answers agent code gave in a test, given again in order, with the expected
+    values shown: how a failed hidden test's message is told once more for the entry a
+    course shows after the due date, without running agent code twice."""
+
+    hide_expected = False
+
+    def __init__(self, answers: list, options: Options):
+        self._answers = list(answers)
+        self.options = options
+        self.output = ""
+
+    def run(self, test: TestCase, payload: dict) -> dict:
+        if not self._answers:
+            raise NotGraded("the replay asked for more answers than the test gave")
+        return self._answers.pop(0)
+
+
+def revealed(test: TestCase, session) -> str:
+    """The failed ``test``'s message with its expected values, judged again from the
+    answers ``session`` recorded ("" when they cannot be judged again)."""
+    answers = getattr(session, "answers", None)
+    if not answers:
+        return ""  # failed before agent code answered: nothing was expected to show
+    try:
+        outcome = kinds.get(test.kind).grade(test, _ReplaySession(answers, session.options))
+    except TestFailed as failure:
+        return failure.message
+    except Exception:  # the first judgement stands; this text is only a courtesy
+        return ""
+    return "" if outcome.passed else outcome.message
 
 
 def _feedback(question, test, details: dict, message: str, options: Options, pictured) -> str:

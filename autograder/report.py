@@ -128,7 +128,8 @@ class TextReport:
         self.write("Summary")
         width = max([len("total")] + [len(q.id) for q in report.questions])
         for q in report.questions:
-            self.write(f"  {q.id:<{width}}  {points(q.score):>6}/{points(q.max_score)}")
+            extra = "  (extra credit)" if q.extra_credit else ""
+            self.write(f"  {q.id:<{width}}  {points(q.score):>6}/{points(q.max_score)}{extra}")
         self.write(f"  {'total':<{width}}  {points(report.score):>6}/{points(report.max_score)}")
 
 
@@ -220,7 +221,10 @@ def _windows_console_colors() -> bool:  # pragma: no cover - Windows only
 
 def as_json(report: Report) -> dict:
     """The JSON report, every text in it printable (see :func:`printable`)."""
-    return printable_tree(_json_tree(report))
+    tree = _json_tree(report)
+    if report.course is not None:  # a course file's folders, visibility, leaderboard
+        tree = report.course.decorate_json(report, tree)
+    return printable_tree(tree)
 
 
 def _json_tree(report: Report) -> dict:
@@ -348,6 +352,11 @@ def as_junit(report: Report) -> str:
                 failure.text = test.message
             if test.output:
                 ET.SubElement(case, "system-out").text = test.output
+            if report.course is not None:  # when the course shows it (Gradescope's words)
+                seen = report.course.visibility_of(question.id).of(test.hidden)
+                found = case.find("properties")
+                found = ET.SubElement(case, "properties") if found is None else found
+                ET.SubElement(found, "property", {"name": "visibility", "value": seen})
     for element in root.iter():  # XML 1.0 allows no control character but tab and newline
         if element.text:
             element.text = printable(element.text)
@@ -358,7 +367,10 @@ def as_junit(report: Report) -> str:
 
 def as_gradescope(report: Report, visibility: str = "visible") -> dict:
     """A Gradescope results.json, every text in it printable."""
-    return printable_tree(_gradescope_tree(report, visibility))
+    tree = _gradescope_tree(report, visibility)
+    if report.course is not None:  # visibility per test, extra credit, a leaderboard
+        tree = report.course.decorate_gradescope(report, tree)
+    return printable_tree(tree)
 
 
 def _gradescope_tree(report: Report, visibility: str) -> dict:

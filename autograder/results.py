@@ -54,6 +54,10 @@ class TestResult:
     details: dict = field(default_factory=dict)
     budget_reached: bool = False  # not graded: the run's total time limit came first
     graded: bool = True  # False: a grader error kept the test from being judged
+    hidden: bool = False  # a hidden test (made at grading time)
+    # A failed hidden test's message with the expected values, for an entry Gradescope
+    # shows after the due date (only when the course file asks; never in other reports).
+    revealed_message: str = ""
 
     @property
     def status(self) -> str:
@@ -72,6 +76,8 @@ class QuestionResult:
     tests: list[TestResult]
     note: str = ""
     duration_s: float = 0.0
+    source: str = ""  # the question folder, where a course file numbers it otherwise
+    extra_credit: bool = False  # scored, not counted in the maximum
 
     @property
     def passed(self) -> bool:
@@ -83,6 +89,7 @@ class Report:
     questions: list[QuestionResult]
     duration_s: float
     notes: list[str] = field(default_factory=list)  # e.g. limits this platform lacks
+    course: object = None  # the autograder.course.Course graded by, if any
 
     @property
     def score(self) -> float:
@@ -90,7 +97,8 @@ class Report:
 
     @property
     def max_score(self) -> float:
-        return sum(q.max_score for q in self.questions)
+        """The maximum: extra credit is scored but not counted here."""
+        return sum(q.max_score for q in self.questions if not q.extra_credit)
 
     @property
     def all_passed(self) -> bool:

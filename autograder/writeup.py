@@ -333,6 +333,37 @@ def to_markdown(writeup: Writeup, picture=None, heading_offset: int = 0) -> str:
     return "\n".join(out).rstrip() + "\n"
 
 
+_QUESTION_ID = re.compile(r"\bq\d+\b")
+
+
+def relabel(
+    writeup: Writeup, qid: str, title: str, points: float, renumber: dict[str, str]
+) -> Writeup:
+    """The write-up as a course shows it (``autograder.course``): its headline with the
+    course's number, title and points, every stated "N point(s)" scaled to the course's
+    points, and every question named by our number (``q6``, also in ``-q q6``) named by
+    the course's where ``renumber`` has it."""
+    factor = points / writeup.points if writeup.points else 1.0
+
+    def names(text: str) -> str:
+        return _QUESTION_ID.sub(lambda m: renumber.get(m[0], m[0]), text)
+
+    def stated(text: str) -> str:
+        def scaled(match):
+            value = round(float(match[1]) * factor, 2)
+            return f"{points_text(value)} point{'' if value == 1 else 's'}"
+
+        return _STATED_POINTS.sub(scaled, text)
+
+    blocks = []
+    for block in writeup.blocks:
+        lines = [names(line) for line in block.lines]
+        if block.kind != "code":
+            lines = [stated(line) for line in lines]
+        blocks.append(Block(block.kind, lines, block.info, block.line))
+    return Writeup(qid, title, points, blocks, writeup.path, writeup.text, writeup.problems)
+
+
 def html_fragments(test_dir: str, qids: list[str]) -> dict:
     """``{question: its write-up as HTML}`` for the questions that have one (a report
     shows each under the question's results). Pictures appear as their commands."""
