@@ -129,8 +129,9 @@ class Course:
         return f"questions[{entry.index}].{name}"
 
     # -- checking against the tests present ----------------------------------------------
-    def problems(self, test_dir: str) -> list[tuple[str, str]]:
-        """Every ``(field, what is wrong)`` against the questions in ``test_dir``."""
+    def problems(self, test_dir: str, deep: bool = False) -> list[tuple[str, str]]:
+        """Every ``(field, what is wrong)`` against the questions in ``test_dir``; with
+        ``deep``, the questions' tests are read too (for the leaderboard's measures)."""
         from autograder import discovery
 
         found = []
@@ -193,7 +194,7 @@ class Course:
                         f"{_points(counted)}, not {_points(self.total_points)}",
                     )
                 )
-        kinds_present = self._kinds(test_dir) if not found else None
+        kinds_present = self._kinds(test_dir, present) if deep else None
         for index, board in enumerate(self.leaderboard):
             where = f"leaderboard[{index}].measure"
             known = MEASURES.get(board.measure)
@@ -225,11 +226,13 @@ class Course:
             total += points
         return total
 
-    def _kinds(self, test_dir: str) -> set[str]:
+    def _kinds(self, test_dir: str, present) -> set[str]:
         from autograder import discovery
 
         kinds = set()
         for entry in self.entries:
+            if entry.source not in present:
+                continue
             for test in discovery.load_question(os.path.join(test_dir, entry.source)).tests:
                 kinds.add(test.kind)
         return kinds
@@ -489,6 +492,27 @@ def locate(name: str) -> str:
 
 
 NONE = "none"  # --course none: grade test_cases/ as it is, even where course.json exists
+
+
+def add_argument(parser, what: str) -> None:
+    """The ``--course`` flag of an instructor's verb (``what``: what it does with it)."""
+    parser.add_argument(
+        "--course",
+        metavar="FILE",
+        help=f"the course file to follow: a path, a profile's name (classic-2025, "
+        f"classic-2018) or 'none' (default: {FILE} at the project root, if any); {what}",
+    )
+
+
+def chosen_file(flag: str | None, root: str = ROOT) -> str | None:
+    """The course file a verb's ``--course`` means (default: ``course.json`` in ``root``
+    when it exists); None for no course."""
+    if flag == NONE:
+        return None
+    if flag is not None:
+        return locate(flag)
+    path = os.path.join(root, FILE)
+    return path if os.path.isfile(path) else None
 
 
 def active(flag: str | None = None, root: str = ROOT) -> Course | None:

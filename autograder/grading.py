@@ -181,7 +181,8 @@ class Session:
                 raise NotGraded(bounded(error.get("message") or "the worker's framework failed"))
             raise TestFailed(error_message(error, kind.exception_hint(error)))
         answer = checked_answer(kind, response.get("result"))
-        self.answers.append(answer)
+        if isinstance(getattr(self, "answers", None), list):  # stand-ins may lack it
+            self.answers.append(answer)
         return answer
 
     def _progress_of(self, test):

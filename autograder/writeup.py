@@ -334,6 +334,7 @@ def to_markdown(writeup: Writeup, picture=None, heading_offset: int = 0) -> str:
 
 
 _QUESTION_ID = re.compile(r"\bq\d+\b")
+_OF_THE = re.compile(r"\bof the (\d+(?:\.\d+)?)\b")
 
 
 def relabel(
@@ -353,7 +354,11 @@ def relabel(
             value = round(float(match[1]) * factor, 2)
             return f"{points_text(value)} point{'' if value == 1 else 's'}"
 
-        return _STATED_POINTS.sub(scaled, text)
+        text = _STATED_POINTS.sub(scaled, text)
+        return _OF_THE.sub(  # "1 point of the 6": the question's points, as the course's
+            lambda m: f"of the {points_text(points)}" if float(m[1]) == writeup.points else m[0],
+            text,
+        )
 
     blocks = []
     for block in writeup.blocks:

@@ -50,7 +50,7 @@ def test_the_kinds_are_listed_in_one_place_and_everything_agrees():
     schema_files = {
         name[:-5]
         for name in os.listdir(os.path.join(ROOT, "test_cases", "schema"))
-        if name not in ("common.json", "question.json", "test.json")
+        if name not in ("common.json", "course.json", "question.json", "test.json")
     }
     assert schema_files == set(names), "one schema per kind, and none for another"
     with open(os.path.join(ROOT, "docs", "instructors.md"), encoding="utf-8") as handle:

@@ -17,7 +17,9 @@
 ``gitlab``
     the GitLab CI job of a student repository (:mod:`.gitlab`);
 ``container``
-    the build folder of a grading image (:mod:`.container`).
+    the build folder of a grading image (:mod:`.container`);
+``course``
+    the course file checked, or started from a profile (:mod:`.course`).
 
 Beside them: :mod:`.reference` runs the reference agents in a worker (generate, verify and
 the hidden tests use it), :mod:`.recording` records replay sequences and :mod:`.pins`
@@ -40,6 +42,7 @@ VERBS = (
     "github",
     "gitlab",
     "container",
+    "course",
 )
 
 

@@ -164,14 +164,19 @@ figcaption{font-size:.9em;color:#444}
 """
 
 
-def write(test_dir: str, questions, target: str, reference_dir: str, jobs: int = 2) -> list:
+def write(
+    test_dir: str, questions, target: str, reference_dir: str, jobs: int = 2, course=None
+) -> list:
     """Write ``assignment.md``, its pictures and ``assignment.html`` into ``target``;
-    the paths written."""
+    the paths written. With a ``course`` (autograder.course), ``questions`` are its
+    questions and each write-up is shown with the course's numbers and points."""
     found = {}
     for question in questions:
-        found[question.id], problems = problems_of(test_dir, question)
+        found[question.id], problems = problems_of(test_dir, question.origin or question)
         if problems:
             raise GraderError("; ".join(problems), shown(found[question.id].path))
+        if course is not None:
+            found[question.id] = course.writeup(test_dir, question)
     pictures_dir = os.path.join(target, "assignment-pictures")
     os.makedirs(pictures_dir, exist_ok=True)
     jobs_list = [
@@ -214,23 +219,22 @@ def write(test_dir: str, questions, target: str, reference_dir: str, jobs: int =
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             drawn.update(pool.map(draw, jobs_list))
 
-    total = sum(q.points for q in questions)
+    total = sum(q.points for q in questions if not q.extra_credit)
+    extra = sum(q.points for q in questions if q.extra_credit)
+    summary = f"{len(questions)} questions, {writeup.points_text(total)} points"
+    if extra:
+        summary += f" and {writeup.points_text(extra)} of extra credit"
+    heading = "Reinforcement learning: the assignment"
+    if course is not None and course.title:
+        heading = course.title
     contents = _contents(questions)
-    markdown = [
-        "# Reinforcement learning: the assignment",
-        "",
-        f"{len(questions)} questions, {writeup.points_text(total)} points. {_INTRO}",
-        "",
-        *contents,
-        "",
-    ]
+    markdown = [f"# {heading}", "", f"{summary}. {_INTRO}", "", *contents, ""]
     page = [
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
         "<meta name='viewport' content='width=device-width, initial-scale=1'>",
-        f"<title>Reinforcement learning: the assignment</title><style>{_STYLE}</style>",
-        "</head><body><h1>Reinforcement learning: the assignment</h1>",
-        f"<p>{len(questions)} questions, {writeup.points_text(total)} points. "
-        f"{writeup.inline_html(_INTRO)}</p>",
+        f"<title>{html.escape(heading)}</title><style>{_STYLE}</style>",
+        f"</head><body><h1>{html.escape(heading)}</h1>",
+        f"<p>{summary}. {writeup.inline_html(_INTRO)}</p>",
         _contents_html(questions),
     ]
     for question in questions:
@@ -277,17 +281,22 @@ def _needs(question) -> str:
     return ", ".join(question.depends_on) if question.depends_on else ""
 
 
+def _points_of(question) -> str:
+    text = writeup.points_text(question.points)
+    return f"{text} (extra credit)" if question.extra_credit else text
+
+
 def _contents(questions) -> list[str]:
     lines = ["| question | title | points | graded after |", "|---|---|---|---|"]
     for q in questions:
-        lines.append(f"| {q.id} | {q.title} | {writeup.points_text(q.points)} | {_needs(q)} |")
+        lines.append(f"| {q.id} | {q.title} | {_points_of(q)} | {_needs(q)} |")
     return lines
 
 
 def _contents_html(questions) -> str:
     rows = "".join(
         f"<tr><td><a href='#{html.escape(q.id)}'>{html.escape(q.id)}</a></td>"
-        f"<td>{html.escape(q.title)}</td><td>{writeup.points_text(q.points)}</td>"
+        f"<td>{html.escape(q.title)}</td><td>{html.escape(_points_of(q))}</td>"
         f"<td>{html.escape(_needs(q))}</td></tr>"
         for q in questions
     )

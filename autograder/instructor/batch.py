@@ -18,6 +18,7 @@ import time
 import zipfile
 from concurrent.futures import ThreadPoolExecutor, as_completed
 
+from autograder import course
 from autograder.display import plural
 from autograder.errors import GraderError
 from autograder.paths import ROOT, find_agent_folder, shown
@@ -36,6 +37,7 @@ def add_arguments(parser) -> None:
         default=900,
         help="seconds per submission (900): its grader stops a little before, with a report",
     )
+    course.add_argument(parser, "its numbers and leaderboard are the gradebook's columns")
 
 
 def budget_within(timeout: float) -> float:
@@ -104,7 +106,9 @@ def _unpack(path: str, scratch: str) -> str:
     return target
 
 
-def grade_submission(identifier: str, path: str, questions, timeout: float) -> dict:
+def grade_submission(
+    identifier: str, path: str, questions, timeout: float, course_file: str | None = None
+) -> dict:
     started = time.perf_counter()
     row = {"id": identifier, "scores": {}, "total": 0.0, "status": "graded"}
     try:
@@ -114,8 +118,10 @@ def grade_submission(identifier: str, path: str, questions, timeout: float) -> d
             if not any(name.endswith(".py") for name in os.listdir(folder)):
                 row["status"] = "error: no agent files (.py) in the submission"
             extra = ["-q", ",".join(questions)] if questions else []
+            extra += ["--course", course_file or course.NONE]
             report = grade_folder(ROOT, folder, extra, timeout)
             row["scores"] = {q["id"]: q["score"] for q in report["questions"]}
+            row["leaderboard"] = {e["name"]: e["value"] for e in report.get("leaderboard", [])}
             row["total"] = report["score"]
             row["max"] = report["max_score"]
             reason = why_questions_failed(report)
@@ -174,15 +180,37 @@ def why_questions_failed(report: dict) -> str:
 
 def run(args) -> int:
     questions = [q for v in args.question or [] for q in v.split(",") if q] or None
-    return batch(args.submissions, args.csv, args.jobs, questions, args.timeout)
+    chosen = course.chosen_file(getattr(args, "course", None))
+    return batch(args.submissions, args.csv, args.jobs, questions, args.timeout, chosen)
 
 
-def batch(folder: str, csv_path: str, jobs: int = 1, questions=None, timeout: float = 900) -> int:
+def columns(questions=None, course_file: str | None = None) -> tuple[list[str], list[str]]:
+    """The gradebook's question columns and leaderboard columns: the course file's
+    numbers and leaderboard where there is one (autograder.course), else test_cases/'s."""
     from autograder import discovery
     from autograder.paths import TEST_DIR
 
     wanted = {q.casefold() for q in questions or []}
-    ids = [q for q in discovery.question_ids(TEST_DIR) if not wanted or q.casefold() in wanted]
+    found = course.load(course_file) if course_file else None
+    if found is None:
+        ids, boards = discovery.question_ids(TEST_DIR), []
+    else:
+        found.check(TEST_DIR)
+        ids, boards = found.ids, [board.name for board in found.leaderboard]
+    return [q for q in ids if not wanted or q.casefold() in wanted], boards
+
+
+def batch(
+    folder: str,
+    csv_path: str,
+    jobs: int = 1,
+    questions=None,
+    timeout: float = 900,
+    course_file: str | None = None,
+) -> int:
+    """Grade every submission of ``folder`` into ``csv_path`` (``course_file``: the
+    course to follow, None for none)."""
+    ids, boards = columns(questions, course_file)
     done, errors = set(), set()
     if os.path.exists(csv_path):
         with open(csv_path, newline="", encoding="utf-8") as handle:
@@ -194,7 +222,7 @@ def batch(folder: str, csv_path: str, jobs: int = 1, questions=None, timeout: fl
     from autograder.sandbox.grader import hide_from_others
 
     hide_from_others(folder)  # as root: one submission's worker cannot read another's
-    header = ["submission", *ids, "total", "duration_s", "status"]
+    header = ["submission", *ids, "total", *boards, "duration_s", "status"]
     new_file = not os.path.exists(csv_path)
     lock = threading.Lock()
     progress = _Progress(len(todo), len(done))
@@ -203,7 +231,10 @@ def batch(folder: str, csv_path: str, jobs: int = 1, questions=None, timeout: fl
         if new_file:
             writer.writerow(header)
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            futures = [pool.submit(grade_submission, i, p, questions, timeout) for i, p in todo]
+            futures = [
+                pool.submit(grade_submission, i, p, questions, timeout, course_file)
+                for i, p in todo
+            ]
             for future in as_completed(futures):
                 row = future.result()
                 if row["status"].startswith("error"):
@@ -214,6 +245,7 @@ def batch(folder: str, csv_path: str, jobs: int = 1, questions=None, timeout: fl
                             row["id"],
                             *[_cell(row["scores"].get(q)) for q in ids],
                             _cell(row["total"]),
+                            *[_cell(row.get("leaderboard", {}).get(b)) for b in boards],
                             f"{row['duration_s']:.2f}",
                             row["status"],
                         ]

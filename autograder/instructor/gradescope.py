@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import zipfile
 
+from autograder import course
 from autograder.instructor import pins
 from autograder.paths import ROOT, TEST_DIR
 
@@ -49,6 +50,7 @@ def budget_for(timeout_s: int) -> int:
 
 
 def add_question_argument(parser) -> None:
+    """``-q`` and ``--course``, as the packages for every platform take them."""
     parser.add_argument(
         "-q",
         "--question",
@@ -56,25 +58,53 @@ def add_question_argument(parser) -> None:
         metavar="QUESTION",
         help="only these questions (repeatable or comma-separated; default: all)",
     )
+    course.add_argument(parser, "the package grades by it (its numbers for -q)")
 
 
-def selected_questions(args) -> list[str] | None:
-    """The questions asked for with ``-q``, checked against ``test_cases/``."""
+def chosen_course(args):
+    """The course file the package carries (``--course``, else course.json), or None."""
+    chosen = course.chosen_file(getattr(args, "course", None))
+    if chosen is None:
+        return None
+    found = course.load(chosen)
+    found.check(TEST_DIR)
+    return found
+
+
+def selected_questions(args, found=None) -> list[str] | None:
+    """The questions asked for with ``-q`` (the course's numbers, with a course file
+    ``found``), checked against ``test_cases/``."""
     if not args.question:
         return None
     from autograder import discovery
 
     wanted = [part for value in args.question for part in value.split(",") if part]
+    if found is not None:
+        found.questions(TEST_DIR, wanted)  # a GraderError naming an unknown question
+        return wanted
     discovery.discover(TEST_DIR, wanted)  # a GraderError naming an unknown question
     return wanted
 
 
-def project_files(questions: list[str] | None = None):
+def folders_of(questions: list[str] | None, found=None) -> list[str] | None:
+    """The question folders a package needs: those asked for, or with a course file the
+    ones its questions (those asked for) grade."""
+    if found is None:
+        return questions
+    entries = [found.entry(name) for name in questions] if questions else found.entries
+    return [entry.source for entry in entries]
+
+
+def project_files(questions: list[str] | None = None, found=None):
     """``(path, name in the package)`` for every file of the project a grader needs:
-    the framework, the environments, the reference and the test cases (the selected
-    questions only, when some are), never specs, caches or compiled files."""
+    the framework, the environments, the reference, the test cases (the selected
+    questions only, when some are) and the course file ``found`` as ``course.json``;
+    never specs, caches or compiled files."""
     for name in PACKAGE_FILES:
         yield os.path.join(ROOT, name), name
+    if found is not None:  # the grader in the package reads it as the project's own
+        yield found.path, course.FILE
+    questions = folders_of(questions, found)
     for folder in PACKAGE_FOLDERS:
         top = os.path.join(ROOT, folder)
         for base, dirs, files in os.walk(top):
@@ -116,7 +146,8 @@ def run(args) -> int:
         raise GraderError(f"--timeout-s {args.timeout_s} leaves no time to grade: give 60 or more")
     budget = budget_for(args.timeout_s)
     python = pins.choose(args.image, args.python)
-    questions = selected_questions(args)
+    found = chosen_course(args)
+    questions = selected_questions(args, found)
     count = 0
     with zipfile.ZipFile(args.zip, "w", zipfile.ZIP_DEFLATED) as archive:
         for name in ("setup.sh", "run_autograder"):
@@ -126,7 +157,7 @@ def run(args) -> int:
             archive.writestr(info, text)
         archive.writestr("requirements.txt", pins.requirements(python))
         archive.writestr("python-version", python + "\n")
-        for path, name in project_files(questions):
+        for path, name in project_files(questions, found):
             archive.write(path, name)
             count += 1
     images = [name for name, version in pins.IMAGES.items() if version == python]

@@ -13,7 +13,7 @@ import os
 import shutil
 import tempfile
 
-from autograder import discovery
+from autograder import course, discovery
 from autograder.errors import GraderError
 from autograder.instructor import assignment
 from autograder.instructor.batch import grade_folder
@@ -24,6 +24,7 @@ HELP = "write and check the student distribution"
 
 def add_arguments(parser) -> None:
     parser.add_argument("dir", metavar="DIR")
+    course.add_argument(parser, "the handout gets it as its course.json")
 
 
 HANDOUT_SKIP = {
@@ -43,6 +44,14 @@ HANDOUT_SKIP = {
     "dist",
 }
 AGENT_FILES = ("valueIterationAgents.py", "qlearningAgents.py", "analysis.py", "passiveAgents.py")
+
+# Which of our questions each file serves (a course file renumbers them).
+FILE_QUESTIONS = {
+    "valueIterationAgents.py": ("q1", "q4", "q5"),
+    "analysis.py": ("q2", "q3", "q8"),
+    "qlearningAgents.py": ("q6", "q7", "q9", "q10"),
+    "passiveAgents.py": ("q11", "q12", "q13", "q14"),
+}
 
 STUDENT_README = """# Reinforcement learning project
 
@@ -85,17 +94,25 @@ def run(args) -> int:
     if existed and os.listdir(target):
         raise GraderError("the handout folder exists and is not empty", shown(target))
     try:
-        _write_and_check(target)
+        _write_and_check(target, getattr(args, "course", None))
     except BaseException:
         _remove(target, keep_folder=existed)  # nothing half-made, no solution left behind
         raise
     return 0
 
 
-def _write_and_check(target: str) -> None:
+def _write_and_check(target: str, course_flag: str | None = None) -> None:
+    chosen = course.chosen_file(course_flag)
     _copy_tree(ROOT, target)
+    placed = os.path.join(target, course.FILE)
+    if os.path.exists(placed):
+        os.unlink(placed)
+    if chosen is not None:
+        course.load(chosen).check(os.path.join(ROOT, "test_cases"))
+        shutil.copyfile(chosen, placed)
+    found = course.active(root=target)  # the handout grades by its own course.json
     with open(os.path.join(target, "README.md"), "w", encoding="utf-8") as handle:
-        handle.write(STUDENT_README)
+        handle.write(STUDENT_README if found is None else course_readme(found))
     print(f"wrote the handout to {shown(target)}")
     stubs = grade_folder(target, os.path.join(target, "student"))
     if stubs["score"] != 0:
@@ -106,7 +123,12 @@ def _write_and_check(target: str) -> None:
         )
     print(f"  its stubs score 0 of {stubs['max_score']:g}")
     test_dir = os.path.join(target, "test_cases")
-    written = assignment.write(test_dir, discovery.discover(test_dir), target, REFERENCE_DIR)
+    if found is None:
+        questions = discovery.discover(test_dir)
+    else:
+        questions = found.questions(test_dir)
+        print(f"  following {found.title or course.FILE} ({len(questions)} questions)")
+    written = assignment.write(test_dir, questions, target, REFERENCE_DIR, course=found)
     print(f"  wrote assignment.html and assignment.md ({len(written) - 2} pictures)")
     with tempfile.TemporaryDirectory() as scratch:
         solved = os.path.join(scratch, "solved")
@@ -115,10 +137,12 @@ def _write_and_check(target: str) -> None:
             if os.path.exists(os.path.join(REFERENCE_DIR, name)):
                 shutil.copy(os.path.join(REFERENCE_DIR, name), solved)
         full = grade_folder(target, solved)
-    if full["score"] != full["max_score"]:
+    short = [q["id"] for q in full["questions"] if q["score"] < q["max_score"]]
+    if short:  # every question full marks (extra credit included, so not score == max)
         raise GraderError(
             f"a copy solved with the reference scores {full['score']:g} of "
-            f"{full['max_score']:g}; the handout was removed",
+            f"{full['max_score']:g} (short of full marks: {', '.join(short)}); the handout "
+            "was removed",
             shown(target),
         )
     print(f"  a copy solved with the reference gets full marks ({full['score']:g})")
@@ -127,6 +151,22 @@ def _write_and_check(target: str) -> None:
         for name in [d for d in dirs if d == "__pycache__"]:
             shutil.rmtree(os.path.join(folder, name))  # the check's bytecode is not handed out
             dirs.remove(name)
+
+
+def course_readme(found) -> str:
+    """The student README for a course file: its questions by the course's numbers."""
+    renumber = {entry.source: entry.id for entry in found.entries}
+    lines = STUDENT_README.splitlines()
+    start = lines.index("Write your agents in `student/`:")
+    end = lines.index("", start + 2)
+    items = []
+    for name, ours in FILE_QUESTIONS.items():
+        theirs = [renumber[q] for q in ours if q in renumber]
+        if theirs:
+            items.append(f"- `{name}`: questions {', '.join(theirs)}")
+    heading = f"# {found.title}" if found.title else lines[0]
+    body = lines[1 : start + 2] + items + lines[end:]
+    return "\n".join([heading, *body]) + "\n"
 
 
 def _remove(target: str, keep_folder: bool) -> None:

@@ -28,6 +28,7 @@ from autograder.errors import GraderError
 from autograder.instructor import pins
 from autograder.instructor.gradescope import (
     add_question_argument,
+    chosen_course,
     project_files,
     question_flags,
     render,
@@ -65,7 +66,8 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     python = pins.choose(args.image, args.python)
-    questions = selected_questions(args)
+    found = chosen_course(args)
+    questions = selected_questions(args, found)
     if args.timeout_s <= MARGIN_S + 5:
         raise GraderError(
             f"--timeout-s {args.timeout_s} leaves no time to grade: give more than {MARGIN_S + 5} s"
@@ -75,7 +77,7 @@ def run(args) -> int:
     if os.path.isdir(tests):
         shutil.rmtree(tests)
     os.makedirs(tests)
-    for path, name in project_files(questions):
+    for path, name in project_files(questions, found):
         target = os.path.join(tests, *name.split("/"))
         os.makedirs(os.path.dirname(target), exist_ok=True)
         shutil.copyfile(path, target)
@@ -131,15 +133,18 @@ def as_prairielearn(report: dict, output: str = "") -> dict:
     tests = []
     for question in report["questions"]:
         for test in question["tests"]:
-            tests.append(
-                {
-                    "name": f"{question['id']} {question['title']}: {test['id']}",
-                    "points": test["score"],
-                    "max_points": test["max_score"],
-                    "message": test["message"] if not test["passed"] else "",
-                    "output": test["message"] or "passed",
-                }
-            )
+            entry = {
+                "name": f"{question['id']} {question['title']}: {test['id']}",
+                "points": test["score"],
+                "max_points": 0.0 if question.get("extra_credit") else test["max_score"],
+                "message": test["message"] if not test["passed"] else "",
+                "output": test["message"] or "passed",
+            }
+            # PrairieLearn shows a test at once or not at all: a course file's
+            # after_due_date, after_published or hidden keeps its message back.
+            if test.get("visibility", "visible") != "visible":
+                entry["message"] = entry["output"] = WITHHELD
+            tests.append(entry)
     maximum = report["max_score"]
     summary = ", ".join(f"{q['id']} {q['score']:g}/{q['max_score']:g}" for q in report["questions"])
     message = f"rlgrade: {report['score']:g}/{maximum:g} ({summary})"
@@ -152,6 +157,9 @@ def as_prairielearn(report: dict, output: str = "") -> dict:
         "output": output[-OUTPUT_CHARS:],
         "tests": tests,
     }
+
+
+WITHHELD = "(this test's message is shown later in this course; its points count now)"
 
 
 def not_graded(reason: str, output: str = "") -> dict:

@@ -145,11 +145,14 @@ def grade(test, session) -> Outcome:
             f"the agent chose {describe_output(bad)}, which is not a legal action of the crawler",
         )
     speed = -velocity if backwards else velocity
+    # The grader's own measurement, for a course's leaderboard (autograder.course).
+    details = {"measures": {"crawler_speed_backwards" if backwards else "crawler_speed": speed}}
     if speed >= data["min_velocity"]:
-        return Outcome(True)
+        return Outcome(True, details=details)
     wanted = "" if session.hide_expected else f" (at least {data['min_velocity']:g} is needed)"
     return Outcome(
         False,
         f"after {data['steps']} actions of learning, the greedy policy moves the robot "
         f"{velocity:+.2f} units per action, rewarded for crawling {direction}{wanted}",
+        details=details,
     )
