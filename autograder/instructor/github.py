@@ -37,8 +37,9 @@ def add_arguments(parser) -> None:
 
 
 def student_repository(path: str) -> tuple[str, list]:
-    """The repository's folder and its questions, or a sentence saying what it lacks."""
-    from autograder import discovery
+    """The repository's folder and its questions (by its course.json where it has one,
+    as its grader will), or a sentence saying what it lacks."""
+    from autograder import course, discovery
 
     folder = os.path.abspath(path)
     if not os.path.isfile(os.path.join(folder, "autograder.py")):
@@ -47,7 +48,9 @@ def student_repository(path: str) -> tuple[str, list]:
             "there first: python -m autograder handout DIR",
             shown(folder),
         )
-    questions = discovery.discover(os.path.join(folder, "test_cases"))
+    found = course.active(root=folder)
+    test_dir = os.path.join(folder, "test_cases")
+    questions = discovery.discover(test_dir) if found is None else found.questions(test_dir)
     if not questions:
         raise GraderError("has no questions in test_cases/", shown(folder))
     return folder, questions
@@ -71,7 +74,8 @@ def whole(value: float):
 
 def classroom_steps(questions) -> tuple[str, str, str]:
     steps, runners, env = [], [], []
-    for question in questions:
+    # Classroom adds a command's points to its maximum: extra credit cannot be said there.
+    for question in [q for q in questions if not q.extra_credit]:
         ident = question.id.lower()
         name = f"{question.id} {question.title}"
         command = f"python autograder.py -q {question.id} --no-color --no-pictures"
@@ -105,7 +109,7 @@ def run(args) -> int:
         "github-classroom.yml", PYTHON=python, LOCK=LOCK, STEPS=steps, ENV=env, RUNNERS=runners
     )
     write_file(folder, ".github/workflows/classroom.yml", classroom)
-    total = sum(q.points for q in questions)
+    total = sum(q.points for q in questions if not q.extra_credit)
     print(
         f"wrote {shown(folder)}: {LOCK} (Python {python}), .github/workflows/rlgrade.yml and "
         f".github/workflows/classroom.yml ({len(questions)} questions, {whole(total)} points)"
