@@ -301,9 +301,9 @@ def _list(args) -> int:
         rows = [(q, t, v, False) for q, t, v in discovery.question_titles(test_dir)]
     else:
         rows = found.titles(test_dir)
-    for qid, title, value, extra in rows:
+    for qid, title, value, is_extra in rows:
         unit = "point " if value == 1 else "points"
-        extra = " (extra credit)" if extra else ""
+        extra = " (extra credit)" if is_extra else ""
         print(f"{qid:<6} {points(value):>4} {unit}  {title}{extra}")
     return EXIT_PASSED
 

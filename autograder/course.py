@@ -125,6 +125,13 @@ class Course:
         same = [e for e in self.entries if e.id.casefold() == name.strip().casefold()]
         return same[0] if len(same) == 1 else None
 
+    def known_entry(self, name: str) -> Entry:
+        """The entry ``name`` names, which a checked course file has (GraderError if not)."""
+        found = self.entry(name)
+        if found is None:
+            raise GraderError(f"names no question {name!r}", shown(self.path))
+        return found
+
     def field_of(self, entry: Entry, name: str) -> str:
         return f"questions[{entry.index}].{name}"
 
@@ -139,18 +146,18 @@ class Course:
         seen_ids: dict[str, int] = {}
         seen_sources: dict[str, str] = {}
         for entry in self.entries:
-            where = self.field_of
+            field = self.field_of
             if not _ID.match(entry.id):
-                found.append((where(entry, "id"), f"{entry.id!r}: letters, digits, _ . - only"))
+                found.append((field(entry, "id"), f"{entry.id!r}: letters, digits, _ . - only"))
             folded = entry.id.casefold()
             if folded in seen_ids:
-                found.append((where(entry, "id"), f"{entry.id!r} is used twice"))
+                found.append((field(entry, "id"), f"{entry.id!r} is used twice"))
             seen_ids.setdefault(folded, entry.index)
             if entry.source not in present:
                 known = " ".join(present) or "(none)"
                 found.append(
                     (
-                        where(entry, "question"),
+                        field(entry, "question"),
                         f"there is no question {entry.source!r} in {shown(test_dir)} "
                         f"(the questions: {known})",
                     )
@@ -158,7 +165,7 @@ class Course:
             elif entry.source in seen_sources:
                 found.append(
                     (
-                        where(entry, "question"),
+                        field(entry, "question"),
                         f"{entry.source} is already graded as {seen_sources[entry.source]}",
                     )
                 )
@@ -197,17 +204,17 @@ class Course:
         kinds_present = self._kinds(test_dir, present) if deep else None
         for index, board in enumerate(self.leaderboard):
             where = f"leaderboard[{index}].measure"
-            known = MEASURES.get(board.measure)
-            if known is None:
+            measured = MEASURES.get(board.measure)
+            if measured is None:
                 found.append(
                     (where, f"{board.measure!r} is not measured (known: {', '.join(MEASURES)})")
                 )
-            elif kinds_present is not None and not set(known["kinds"]) & kinds_present:
+            elif kinds_present is not None and not set(measured["kinds"]) & kinds_present:
                 found.append(
                     (
                         where,
                         f"no question of this course has a test that measures {board.measure} "
-                        f"(a test of kind {' or '.join(known['kinds'])})",
+                        f"(a test of kind {' or '.join(measured['kinds'])})",
                     )
                 )
         return found
@@ -288,7 +295,7 @@ class Course:
         question.extra_credit = entry.extra_credit
         question.reveal_expected = entry.visibility.expected_after_due_date
         if entry.depends_on is not None:
-            question.depends_on = [self.entry(dep).id for dep in entry.depends_on]
+            question.depends_on = [self.known_entry(dep).id for dep in entry.depends_on]
         else:  # the folder's own, where those questions are graded before this one
             before = {e.source for e in self.entries[: entry.index]}
             question.depends_on = [renumber[d] for d in original.depends_on if d in before]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 import traceback
 from dataclasses import dataclass, field
+from typing import cast
 
 from autograder import kinds, schema
 from autograder.budgets import DEFAULT_TIMEOUT_S, RunBudget, short_limit, wall_limit
@@ -58,7 +59,7 @@ def bounded(text, limit: int = TEXT_LIMIT) -> str:
 def error_message(error: dict, hint: str = "") -> str:
     """The worker's error in a paragraph: the message, a hint, the student's frames."""
     message = bounded(error.get("message") or "the agent failed")
-    hint = hint or python2.hint(message)  # a classic file of the Python 2 years
+    hint = hint or python2.hint(message) or ""  # a classic file of the Python 2 years
     if hint:
         message += f"\nhint: {hint}"
     trace = error.get("traceback")
@@ -358,7 +359,9 @@ def revealed(test: TestCase, session) -> str:
     if not answers:
         return ""  # failed before agent code answered: nothing was expected to show
     try:
-        outcome = kinds.get(test.kind).grade(test, _ReplaySession(answers, session.options))
+        outcome = kinds.get(test.kind).grade(
+            test, cast(Session, _ReplaySession(answers, session.options))
+        )
     except TestFailed as failure:
         return failure.message
     except Exception:  # the first judgement stands; this text is only a courtesy

@@ -9,6 +9,10 @@ the grader exit with code 2, and every report says which tests were not graded.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from autograder.course import Course
 
 PASSED, FAILED, NOT_GRADED = "passed", "failed", "not_graded"
 STATES = (PASSED, FAILED, NOT_GRADED)
@@ -89,7 +93,7 @@ class Report:
     questions: list[QuestionResult]
     duration_s: float
     notes: list[str] = field(default_factory=list)  # e.g. limits this platform lacks
-    course: object = None  # the autograder.course.Course graded by, if any
+    course: Course | None = None  # the course file graded by, if any
 
     @property
     def score(self) -> float:

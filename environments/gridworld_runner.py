@@ -219,7 +219,7 @@ def main(argv=None) -> int:
                 text, where = error.msg, f"{error.filename}, line {error.lineno}"
             else:
                 frame = traceback.extract_tb(error.__traceback__)[-1]
-                text, where = error, f"{frame.filename}, line {frame.lineno}"
+                text, where = str(error), f"{frame.filename}, line {frame.lineno}"
             print(
                 f"gridworld: the agent raised {type(error).__name__}: {text} ({where})",
                 file=sys.stderr,

@@ -76,7 +76,7 @@ def check(name: str | None, test_dir: str = TEST_DIR, root: str = ROOT) -> int:
     extra = sum(value for _id, _title, value, extra in rows if extra)
     print(f"{shown(path)}: {found.title or '(no title)'}")
     for qid, title, value, is_extra in rows:
-        entry = found.entry(qid)
+        entry = found.known_entry(qid)
         seen = entry.visibility
         flags = " (extra credit)" if is_extra else ""
         print(

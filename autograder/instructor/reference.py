@@ -4,8 +4,12 @@ expectations with. They run in a worker process, exactly as students' code does.
 from __future__ import annotations
 
 import re
+from typing import TYPE_CHECKING
 
 from autograder.errors import GraderError
+
+if TYPE_CHECKING:
+    from autograder.results import Outcome
 
 REFERENCE_TIMEOUT_S = 600.0  # the reference is trusted: this only bounds a broken set-up
 _NO_MODULE = re.compile(r"ModuleNotFoundError: No module named '([A-Za-z0-9_]+)")
@@ -41,7 +45,7 @@ class ReferenceRunner:
             self.cpu_s += cost
         return response
 
-    def grading_cost(self, test) -> tuple[float, object]:
+    def grading_cost(self, test) -> tuple[float, Outcome]:
         """``(CPU seconds, outcome)`` of grading ``test`` (a TestCase) with the reference,
         as a student's submission is graded: what a test's time limit is sized by."""
         from autograder import kinds

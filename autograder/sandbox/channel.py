@@ -69,9 +69,9 @@ def read_progress(message) -> dict | None:
             ok = isinstance(name, str) and name.isidentifier() and name.isascii()
             return {key: name} if ok and len(name) <= 40 else None
     done, total, unit = inner.get("done"), inner.get("total"), inner.get("unit")
-    counts = (done, total)
-    if not all(isinstance(n, int) and not isinstance(n, bool) for n in counts):
+    if not all(isinstance(n, int) and not isinstance(n, bool) for n in (done, total)):
         return None
+    assert isinstance(done, int) and isinstance(total, int)  # for the type checker
     if not 0 <= done <= total <= _MAX_COUNT or unit not in PROGRESS_UNITS:
         return None
     return {"done": done, "total": total, "unit": unit}

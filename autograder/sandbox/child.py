@@ -88,7 +88,8 @@ class Context:
         self.doing: str | None = None
         self.agent_ran = False  # whether this request has loaded (run) agent code yet
         self.notify = notify or (lambda message: None)  # sends a message to the grader
-        self.skip_modules = {}  # agent files that did not load in time before: their limit
+        # agent files that did not load in time before: their limit
+        self.skip_modules: dict[str, float] = {}
         self._progress_sent = 0.0
 
     def progress(self, done: int, total: int, unit: str) -> None:

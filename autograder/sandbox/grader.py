@@ -312,11 +312,12 @@ class Worker:
 
     def _timed_out(self, timeout: float) -> dict:
         """The error of a test that ran out of time on the clock."""
-        cpu_only = self._cpu_limit < timeout  # CPU time limits, the clock guards
+        cpu_limit = timeout if self._cpu_limit is None else self._cpu_limit
+        cpu_only = cpu_limit < timeout  # CPU time limits, the clock guards
         if cpu_only:
             message = (
                 f"no answer within {timeout:g} s on the clock (the time limit of "
-                f"{self._cpu_limit:g} s is CPU time)"
+                f"{cpu_limit:g} s is CPU time)"
             )
         else:
             message = f"no answer within the time limit of {timeout:g} s"
