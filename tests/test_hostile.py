@@ -794,7 +794,11 @@ def test_a_batch_timeout_ends_the_worker_and_its_folder(tmp_path):
     path = submissions / name / "valueIterationAgents.py"
     path.write_text("import time\ntime.sleep(120)\n" + path.read_text(encoding="utf-8"))
     rows, _ = run_batch(submissions, tmp_path / "grades.csv", "-q", "q1", "--timeout", "5")
-    assert "took longer than 5 s" in rows[name]["status"], rows
+    # The grader's own budget (batch gives it a little less than --timeout) usually ends
+    # it first; batch kills a grader that outlives --timeout. Either way: 0, and nothing left.
+    status = rows[name]["status"]
+    assert "took longer than 5 s" in status or "total time limit" in status, rows
+    assert float(rows[name]["q1"] or 0) == 0, rows
     time.sleep(0.5)
     processes = subprocess.run(["ps", "-eo", "args="], capture_output=True, text=True).stdout
     assert name not in processes
