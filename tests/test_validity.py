@@ -18,13 +18,7 @@ CORRECT = ("vi_correct", "q_correct", "passive_correct")
 
 
 # Variants that today's kinds cannot yet tell from right answers, and why.
-PENDING = {
-    ("q_buggy", "skip_alpha_first_visit"): "#23 item 1: reading Q-values inserts them",
-    ("q_buggy", "first_best_ties"): "#23 item 4: no state with tied greedy actions",
-    ("q_buggy", "no_future"): "#16: its hint names other mistakes",
-    ("passive_buggy", "reward_per_pair"): "the T^ hint fires when only R^ is wrong",
-    ("passive_buggy", "reward_last"): "the T^ hint fires when only R^ is wrong",
-}
+PENDING = {}
 
 
 def cases(families):
@@ -113,3 +107,55 @@ def test_every_kind_has_a_wrong_variant_it_catches():
     if len({name for names in CAUGHT.values() for name in names}) < len(cases(WRONG)) - 5:
         pytest.skip("the wrong variants did not all run (a selection)")
     assert set(kinds.KINDS) - set(CAUGHT) == set()
+
+
+def expected_fragments() -> list[str]:
+    return [
+        fragment
+        for family in WRONG
+        for wanted in validity.expectations(family)[1].values()
+        for fragment in wanted.values()
+        if fragment
+    ]
+
+
+def test_every_hint_is_the_expected_hint_of_some_wrong_variant():
+    """A hint no variant is expected to get is a hint nobody has seen work."""
+    from autograder.kinds import direct_evaluation, model_based, q_learning_replay, td_learning
+
+    texts = [
+        *q_learning_replay.MISTAKES.values(),
+        *q_learning_replay.READINGS.values(),
+        *model_based.HINTS.values(),
+        direct_evaluation.HINT,
+        td_learning.HINT,
+        q_learning_replay.exception_hint({"message": "KeyError: ((0, 0), 'north')"}),
+        q_learning_replay.exception_hint({"message": "TypeError: 'NoneType' object"}),
+    ]
+    fragments = expected_fragments()
+    unexercised = [text for text in texts if not any(f in text for f in fragments)]
+    assert not unexercised
+
+
+def test_the_tie_bounds_hold_the_stated_probability():
+    import json
+    import os
+
+    from autograder.paths import TEST_DIR
+    from autograder.stats import tail_probability
+
+    with open(os.path.join(TEST_DIR, "q7", "05-explore-ties.json"), encoding="utf-8") as handle:
+        data = json.load(handle)
+    calls, epsilon = data["calls_per_state"], data["agent"]["epsilon"]
+    ties = data["ties"]
+    total = 0.0
+    for entry in ties["states"]:
+        m, k = len(entry["greedy"]), entry["legal_actions"]
+        share = (1 - epsilon) / m + epsilon / k
+        assert entry["choice_share"] == share
+        least = entry["min_each"]
+        total += m * tail_probability(calls, share, least, calls)
+        # ... and the bound is tight: one more would break the test's share of alpha.
+        assert m * tail_probability(calls, share, least + 1, calls) > 1e-9
+    assert total <= ties["false_failure_probability"] * 1.001
+    assert ties["false_failure_probability"] + data["bounds"]["false_failure_probability"] <= 1e-6

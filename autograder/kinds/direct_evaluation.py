@@ -1,7 +1,7 @@
 """Direct evaluation (``DirectEvaluationAgent``): each state's value is the average of
-the returns observed after its visits. Episodes are fed in order to one agent
-(``startEpisode``, ``observeTransition`` per step, ``stopEpisode``); at each checkpoint
-(after that many episodes) the values of every state of the episodes are read."""
+the returns observed after its visits. At each checkpoint (after that many episodes)
+a fresh agent is fed that many episodes in order (``startEpisode``, ``observeTransition``
+per step, ``stopEpisode``); then the values of every state of the episodes are read."""
 
 from __future__ import annotations
 
@@ -13,16 +13,15 @@ COUNT = "after_episodes"
 def work(payload: dict, ctx) -> dict:
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     discount = payload["agent"]["discount"]
-    agent = ctx.call(f"constructing {cls.__name__}(discount={discount})", cls, discount)
     states = _passive.states_of(payload["episodes"])
-    outputs, done = [], 0
-    for count in payload["counts"]:
-        for episode in payload["episodes"][done:count]:
+    outputs = []
+    for count in payload["counts"]:  # a fresh agent each: reading may change one
+        agent = ctx.call(f"constructing {cls.__name__}(discount={discount})", cls, discount)
+        for episode in payload["episodes"][:count]:
             ctx.call("calling startEpisode()", agent.startEpisode)
             for transition in episode:
                 _passive.observe(ctx, agent, transition)
             ctx.call("calling stopEpisode()", agent.stopEpisode)
-        done = count
         outputs.append({"values": _passive.read_values(agent, ctx, states)})
     return {"checkpoints": outputs}
 
@@ -40,15 +39,18 @@ def simulate(data: dict, count: int, use_returns: bool) -> dict:
     return {s: sums[s] / visits[s] for s in sums}
 
 
+HINT = (
+    "your values are averages of the rewards; average the returns (the discounted sum of "
+    "the rewards from the visit to the end of the episode)"
+)
+
+
 def hint(data, position, output) -> str:
     from autograder import compare
 
     count = data["checkpoints"][position][COUNT]
     if _passive.matches(output, simulate(data, count, False), compare.tolerance_of(data)):
-        return (
-            "your values are averages of the rewards; average the returns (the "
-            "discounted sum of the rewards from the visit to the end of the episode)"
-        )
+        return HINT
     return ""
 
 

@@ -6,8 +6,11 @@ non-greedy action with probability ``epsilon * (k - 1) / k`` (k legal actions: a
 action is drawn from all of them, the greedy one included), so the total number of
 non-greedy choices is binomial. The test passes when it lies within ``bounds``, computed
 when the test was generated so that a correct agent fails with probability at most
-``bounds.false_failure_probability``. The agent's ``random`` module is seeded with
-``seed`` first, so a run is reproducible.
+``bounds.false_failure_probability``. A test may also list ``ties``: states whose best
+actions tie (none of them ever updated); each tied action must be chosen at least
+``min_each`` times, as an agent that breaks ties at random does but with a stated
+probability. The agent's ``random`` module is seeded with ``seed`` first, so a run is
+reproducible.
 """
 
 from __future__ import annotations
@@ -51,11 +54,17 @@ def check(data: dict, where: str) -> None:
     gridworld = _common.check_gridworld(data["environment"], where)
     q_learning_replay.check_transitions(data["transitions"], gridworld, where)
     known = set(gridworld.getStates())
-    for index, entry in enumerate(data["states"]):
-        if decode_state(entry["state"]) not in known:
-            from autograder.errors import GraderError
+    from autograder.errors import GraderError
 
-            raise GraderError("not a state of this environment", where, f"states[{index}].state")
+    for name, entries in (("states", data["states"]), ("ties.states", tie_entries(data))):
+        for index, entry in enumerate(entries):
+            if decode_state(entry["state"]) not in known:
+                field = f"{name}[{index}].state"
+                raise GraderError("not a state of this environment", where, field)
+
+
+def tie_entries(data: dict) -> list:
+    return data.get("ties", {}).get("states", [])
 
 
 def payload(data: dict, with_counts: bool = True) -> dict:
@@ -64,7 +73,9 @@ def payload(data: dict, with_counts: bool = True) -> dict:
         "agent": data["agent"],
         "transitions": data["transitions"],
         "seed": data.get("seed", 0),
-        "states": [entry["state"] for entry in data["states"]] if with_counts else None,
+        "states": [entry["state"] for entry in data["states"] + tie_entries(data)]
+        if with_counts
+        else None,
         "calls": data.get("calls_per_state", 0),
     }
 
@@ -110,7 +121,7 @@ def answered(data: dict, result: dict, what: str) -> dict:
     if "greedy" not in result:
         raise TestFailed("your agent's answer lacks the greedy actions and the counts")
     table = {decode_state(shown): entry for shown, entry in result[what]}
-    for entry in data["states"]:
+    for entry in data["states"] + tie_entries(data):
         state = decode_state(entry["state"])
         if state not in table:
             noun = "greedy action" if what == "greedy" else "count of getAction's choices"
@@ -121,7 +132,10 @@ def answered(data: dict, result: dict, what: str) -> dict:
 def grade(test, session) -> Outcome:
     data = test.data
     result = session.run(test, payload(data))
-    greedy_of = {decode_state(e["state"]): set(e["greedy"]) for e in data["states"]}
+    greedy_of = {
+        decode_state(e["state"]): set(e["greedy"]) for e in data["states"] + tie_entries(data)
+    }
+    tied = {decode_state(e["state"]) for e in tie_entries(data)}
     greedy = answered(data, result, "greedy")
     tallies = answered(data, result, "counts")
     mdp = _common.check_gridworld(data["environment"], "")
@@ -154,6 +168,8 @@ def grade(test, session) -> Outcome:
                 f"getAction({show_state(state)}) returned {describe_output(illegal[0])}, which "
                 f"is not a legal action there (legal: {', '.join(sorted(legal))})",
             )
+        if state in tied:
+            continue  # checked by tie_failure
         non_greedy += sum(n for a, n in tally.items() if a not in greedy_of[state])
         total += calls
     bounds = data["bounds"]
@@ -162,7 +178,8 @@ def grade(test, session) -> Outcome:
     share = non_greedy / total if total else 0.0
     expected = bounds["expected_share"]
     if low <= non_greedy <= high:
-        return Outcome(True)
+        message = tie_failure(data, tallies, session.hide_expected)
+        return Outcome(not message, message)
     k = data["states"][0]["legal_actions"]
     random_share = (k - 1) / k
     if non_greedy == 0:
@@ -182,6 +199,47 @@ def grade(test, session) -> Outcome:
     return Outcome(False, message)
 
 
+def tie_failure(data: dict, tallies: dict, hide_expected: bool = False) -> str:
+    """The message for the first tied greedy action chosen too seldom, or "" (each tied
+    action is chosen with probability (1 - epsilon) / m + epsilon / k by an agent that
+    breaks ties at random; ``min_each`` bounds that count from below)."""
+    ties = data.get("ties")
+    if not ties:
+        return ""
+    for entry in ties["states"]:
+        state = decode_state(entry["state"])
+        tally = tallies[state]
+        for action in entry["greedy"]:
+            chosen = tally.get(action, 0)
+            if chosen >= entry["min_each"]:
+                continue
+            if hide_expected:
+                return (
+                    f"in {show_state(state)}, getAction's choices among the actions that tie "
+                    "for the best Q-value are too uneven for ties broken at random "
+                    "(random.choice among the best actions)"
+                )
+            calls = sum(tally.values())
+            favourite = max(tally, key=tally.get)
+            names = ", ".join(repr(a) for a in entry["greedy"])
+            if favourite in entry["greedy"] and tally[favourite] > calls / 2:
+                diagnosis = (
+                    f"your agent seems to take {favourite!r} whenever it exploits: among "
+                    "actions that tie for the best Q-value, computeActionFromQValues must "
+                    "choose at random (random.choice)"
+                )
+            else:
+                diagnosis = "are ties among the best actions broken at random (random.choice)?"
+            return (
+                f"in {show_state(state)}, where {names} tie for the best Q-value, getAction "
+                f"chose {action!r} {chosen} times in {calls} calls; an agent that breaks ties "
+                f"at random chooses each of them at least {entry['min_each']} times (it fails "
+                f"this check with probability {ties['false_failure_probability']:.2g}). "
+                f"{diagnosis}"
+            )
+    return ""
+
+
 # -- generation ----------------------------------------------------------------------
 def from_spec(spec: dict) -> dict:
     data = q_learning_replay.from_spec({**spec, "checkpoints": []})
@@ -190,35 +248,46 @@ def from_spec(spec: dict) -> dict:
 
 
 def skeleton(data: dict) -> dict:
-    return {k: v for k, v in data.items() if k not in ("states", "bounds")}
+    return {k: v for k, v in data.items() if k not in ("states", "bounds", "ties")}
 
 
 def generate(data: dict, run) -> dict:
-    """Choose the states (open cells with a unique greedy action) and compute the bounds."""
+    """Choose the states (open cells with a unique greedy action, and with ``max_ties``
+    states whose tied greedy actions were never updated) and compute the bounds."""
     readout = run(payload(data, with_counts=False))
     tolerance = compare.tolerance_of(data)
     by_state: dict = {}
     for shown, action, q in readout["qvalues"]:
         by_state.setdefault(decode_state(shown), []).append((action, q))
-    chosen = []
+    updated = {(decode_state(s), a) for s, a, _, _ in data["transitions"]}
+    chosen, ties = [], []
     for state, options in by_state.items():
         if len(options) < 2:
             continue
         best = max(q for _, q in options)
         greedy = [a for a, q in options if compare.close(q, best, tolerance)]
-        runner_up = max((q for a, q in options if a not in greedy), default=best)
-        if len(greedy) == 1 and best - runner_up > 1e-3:
+        runner_up = max((q for a, q in options if a not in greedy), default=None)
+        margin = runner_up is None or best - runner_up > 1e-3
+        if len(greedy) == 1 and runner_up is not None and margin:
             chosen.append((state, greedy, len(options)))
+        # A tie every correct agent sees exactly: actions never updated hold 0.0.
+        elif len(greedy) > 1 and best == 0.0 and margin:
+            if not any((state, a) in updated for a in greedy):
+                ties.append((state, greedy, len(options)))
     limit = data.get("max_states", 8)
     chosen = chosen[:limit]
+    ties = ties[: data.get("max_ties", 0)]
     legal = {k for _, _, k in chosen}
     if len(legal) != 1:
         raise ValueError("the chosen states must all have the same number of legal actions")
     k = legal.pop()
     epsilon = data["agent"]["epsilon"]
     p = epsilon * (k - 1) / k
-    n = data["calls_per_state"] * len(chosen)
-    low, high = binomial_bounds(n, p, ALPHA)
+    calls = data["calls_per_state"]
+    n = calls * len(chosen)
+    # With ties, half the false-failure budget goes to them, shared by every tied action.
+    budget = ALPHA / 2 if ties else ALPHA
+    low, high = binomial_bounds(n, p, budget)
     data["states"] = [
         {"state": encode_state(s), "greedy": g, "legal_actions": k} for s, g, k in chosen
     ]
@@ -229,4 +298,25 @@ def generate(data: dict, run) -> dict:
         # Rounded: the last digits of lgamma and exp differ between Python versions.
         "false_failure_probability": float(f"{tail_probability(n, p, low, high):.4g}"),
     }
+    if ties:
+        each = budget / sum(len(g) for _, g, _ in ties)
+        entries, tails = [], 0.0
+        for state, greedy, legal_count in ties:
+            share = (1 - epsilon) / len(greedy) + epsilon / legal_count
+            # binomial_bounds puts half its alpha in each tail: the lower one gets ``each``.
+            least, _ = binomial_bounds(calls, share, 2 * each)
+            tails += len(greedy) * tail_probability(calls, share, least, calls)
+            entries.append(
+                {
+                    "state": encode_state(state),
+                    "greedy": greedy,
+                    "legal_actions": legal_count,
+                    "choice_share": share,
+                    "min_each": least,
+                }
+            )
+        data["ties"] = {
+            "states": entries,
+            "false_failure_probability": float(f"{tails:.4g}"),
+        }
     return data

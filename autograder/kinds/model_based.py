@@ -2,9 +2,9 @@
 from recorded episodes, and the values of value iteration (the student's own
 ``ValueIterationAgent``, ``iterations`` rounds) on the learned MDP.
 
-At each checkpoint (after that many episodes, fed to one learner in order) the grader
-reads T^ and R^ for every transition that occurs anywhere in the episodes (0 for those
-not seen yet) and the values of every state seen so far.
+At each checkpoint (after that many episodes, fed from the start to a fresh learner) the
+grader reads the values of every state seen so far, then T^ and R^ for every transition
+that occurs anywhere in the episodes (0 for those not seen yet).
 """
 
 from __future__ import annotations
@@ -19,19 +19,32 @@ COUNT = "after_episodes"
 def work(payload: dict, ctx) -> dict:
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     discount = payload["agent"]["discount"]
-    learner = ctx.call(f"constructing {cls.__name__}(discount={discount})", cls, discount)
     episodes = payload["episodes"]
     triples = []
     for transition in _passive.flat({"episodes": episodes}):
         key = (transition[0], transition[1], transition[2])
         if key not in triples:
             triples.append(key)
-    outputs, done = [], 0
+    outputs = []
     for count in payload["counts"]:
-        for episode in episodes[done:count]:
+        # A fresh learner per checkpoint, and its values before its model is read: the
+        # model is read at transitions not seen yet, which a util.Counter stores as 0s.
+        learner = ctx.call(f"constructing {cls.__name__}(discount={discount})", cls, discount)
+        for episode in episodes[:count]:
             for transition in episode:
                 _passive.observe(ctx, learner, transition)
-        done = count
+        values = []
+        if "iterations" in payload:
+            vi = _common.load_agent_class(ctx, "ValueIterationAgent")
+            learned = ctx.call("calling getLearnedMDP()", learner.getLearnedMDP)
+            agent = ctx.call(
+                "running your ValueIterationAgent on the learned MDP",
+                vi,
+                learned,
+                discount,
+                payload["iterations"],
+            )
+            values = _passive.read_values(agent, ctx, _passive.states_of(episodes[:count]))
         model = []
         for shown_s, action, shown_t in triples:
             s, t = decode_state(shown_s), decode_state(shown_t)
@@ -50,18 +63,6 @@ def work(payload: dict, ctx) -> dict:
                 t,
             )
             model.append([shown_s, action, shown_t, encode_number(p), encode_number(r)])
-        values = []
-        if "iterations" in payload:
-            vi = _common.load_agent_class(ctx, "ValueIterationAgent")
-            learned = ctx.call("calling getLearnedMDP()", learner.getLearnedMDP)
-            agent = ctx.call(
-                "running your ValueIterationAgent on the learned MDP",
-                vi,
-                learned,
-                discount,
-                payload["iterations"],
-            )
-            values = _passive.read_values(agent, ctx, _passive.states_of(episodes[:count]))
         outputs.append({"model": model, "values": values})
     return {"checkpoints": outputs}
 
@@ -84,27 +85,56 @@ def simulate(data: dict, count: int, normalize: str) -> dict:
     return {key: n / divide(key[0], key[1]) for key, n in counts.items()}
 
 
+def simulate_rewards(data: dict, count: int, average: str) -> dict:
+    """R^ averaged per (s, a, s') (right), per (s, a) over every outcome, or the last
+    reward seen."""
+    sums, seen, last = {}, {}, {}
+    for transition in _passive.flat({"episodes": data["episodes"][:count]}):
+        s, a, t, reward = _passive.decoded(transition)
+        key = (s, a) if average == "pair" else (s, a, t)
+        sums[key] = sums.get(key, 0.0) + reward
+        seen[key] = seen.get(key, 0) + 1
+        last[(s, a, t)] = reward
+    if average == "last":
+        return last
+    share = (lambda s, a, t: (s, a)) if average == "pair" else (lambda s, a, t: (s, a, t))
+    return {(s, a, t): sums[share(s, a, t)] / seen[share(s, a, t)] for (s, a, t) in last}
+
+
+HINTS = {
+    "state": "your T^ normalizes the counts over every action taken in the state; "
+    "normalize per (state, action) pair",
+    "all": "your T^ divides by the number of all transitions; divide by the times that "
+    "action was taken in that state",
+    "pair": "your R^ averages the rewards over every outcome of (state, action); average "
+    "them per (state, action, nextState)",
+    "last": "your R^ is the last reward seen; average every reward seen on that transition",
+}
+
+
 def hint(data, position, output) -> str:
     count = data["checkpoints"][position][COUNT]
-    actual = {key: p for key, (p, _) in compare.index_outputs(output)["model"].items()}
-    if not actual or not all(isinstance(p, float) for p in actual.values()):
+    model = compare.index_outputs(output)["model"]
+    numbers = all(isinstance(p, float) and isinstance(r, float) for p, r in model.values())
+    if not model or not numbers:
         return ""
     tolerance = compare.tolerance_of(data)
-    for normalize, text in (
-        (
-            "state",
-            "your T^ normalizes the counts over every action taken in the state; "
-            "normalize per (state, action) pair",
-        ),
-        (
-            "all",
-            "your T^ divides by the number of all transitions; divide by the times "
-            "that action was taken in that state",
-        ),
-    ):
-        simulated = simulate(data, count, normalize)
-        if all(compare.close(p, simulated.get(key, 0.0), tolerance) for key, p in actual.items()):
-            return text
+
+    def agrees(simulated, which):
+        return all(
+            compare.close(pair[which], simulated.get(key, 0.0), tolerance)
+            for key, pair in model.items()
+        )
+
+    if not agrees(simulate(data, count, "pair"), 0):
+        for normalize in ("state", "all"):
+            if agrees(simulate(data, count, normalize), 0):
+                return HINTS[normalize]
+        return ""
+    if not agrees(simulate_rewards(data, count, "outcome"), 1):
+        for average in ("pair", "last"):
+            if agrees(simulate_rewards(data, count, average), 1):
+                return HINTS[average]
     return ""
 
 

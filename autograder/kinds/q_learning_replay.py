@@ -8,11 +8,13 @@ the registry's aliases of this module:
   physics engine: the recorded rewards are data, so the result is the same on every
   platform and with every version of pymunk.
 
-One agent is fed the stored ``(state, action, nextState, reward)`` sequence in order
-through ``update``; at each checkpoint (after that many updates) the grader reads every
-Q-value of every state with legal actions, every value and the greedy actions. The
-agent's ``random`` module is seeded (``seed``, 0 by default) so that ties are broken the
-same way on every run.
+Each checkpoint (after that many updates) gets a fresh agent, fed the first updates of
+the stored ``(state, action, nextState, reward)`` sequence through ``update``; then the
+grader reads every Q-value of every state with legal actions, every value and the greedy
+actions. A fresh agent each time, because reading can change an agent (a
+``util.Counter`` stores a 0 for every pair it is asked about), and an agent the grader
+changed could score a mistake as right. The agent's ``random`` module is seeded
+(``seed``, 0 by default) before each, so that ties are broken the same way on every run.
 """
 
 from __future__ import annotations
@@ -98,17 +100,16 @@ def payload(data: dict) -> dict:
 
 
 def work(payload: dict, ctx) -> dict:
-    random.seed(payload["seed"])
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     mdp = _common.build_environment(payload["environment"])
-    agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-    outputs, done = [], 0
+    outputs = []
     for after in payload["after"]:
-        if after < done:  # checkpoints out of order: start a fresh agent
-            agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-            done = 0
-        replay(ctx, agent, payload["transitions"], done, after)
-        done = after
+        # A fresh agent per checkpoint, fed from the start and read once: reading can
+        # change an agent (a util.Counter stores a 0 for every pair read), so an agent
+        # that has been read is never fed again.
+        random.seed(payload["seed"])
+        agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
+        replay(ctx, agent, payload["transitions"], 0, after)
         output = _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
         if "extractor" in payload["agent"]:
             weights = ctx.call("calling getWeights()", agent.getWeights)
@@ -136,7 +137,7 @@ def grade(test, session) -> Outcome:
     if failing is None:
         return Outcome(True)
     message, position, mismatches = failing
-    hint = mistake_hint(data, position, outputs[position], mismatches)
+    hint = mistake_hint(data, position, outputs, mismatches)
     if hint:
         message += f"\nhint: {hint}"
     return Outcome(False, message, details={"checkpoint": position, "actual": outputs[position]})
@@ -178,17 +179,33 @@ def exception_hint(error: dict) -> str:
 
 
 MISTAKES = {
+    "no_future": "your Q-values match an update without the future term: the sample is "
+    "reward + discount * V(nextState), not the reward alone",
     "taken": "your Q-values match an update that uses Q(nextState, action), the Q-value of "
     "the action just taken, instead of the best Q-value over nextState's legal actions",
     "current": "your Q-values match an update that uses the value of the current state "
     "instead of the next state's",
+    "terminal_counted": "your Q-values match an update that gives TERMINAL_STATE a value "
+    "(the value of the state left): a state without legal actions is worth 0",
     "no_discount": "your Q-values match an update that leaves out the discount",
-    "swapped": "your Q-values match an update with alpha and (1 - alpha) swapped",
+    "alpha_outside": "your Q-values match an update in which alpha weighs the reward "
+    "alone: it weighs the whole sample, reward + discount * V(nextState)",
+    "swapped": "your Q-values match an update with alpha and (1 - alpha) swapped: "
+    "(1 - alpha) weighs the old value, alpha the sample",
+    "old_new_swapped": "your Q-values match an update with the old value and the sample "
+    "swapped: Q += alpha * (sample - Q), not alpha * (Q - sample)",
 }
 
 
-def simulate(data: dict, after: int, variant: str) -> dict:
-    """Q-values after ``after`` updates of a Q-learner with a known mistake (or none)."""
+READINGS = {
+    "values": "the Q-values are right but the values are not: check computeValueFromQValues",
+    "policy": "the Q-values are right but the greedy action is not: check computeActionFromQValues",
+}
+
+
+def simulate(data: dict, variant: str) -> dict:
+    """``{after: Q-values}`` at each checkpoint of a Q-learner with a known mistake
+    (``variant``, a key of MISTAKES) or none (any other name)."""
     mdp = _common.check_environment(data["environment"], "")
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
     q: dict = {}
@@ -198,49 +215,66 @@ def simulate(data: dict, after: int, variant: str) -> dict:
         return max((q.get((state, a), 0.0) for a in actions), default=0.0)
 
     transitions = [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]]
-    for index in range(after):
-        state, action, next_state, reward = transitions[index]
-        future = value(next_state)
-        if variant == "taken":
-            future = q.get((next_state, action), 0.0)
-        elif variant == "current":
-            future = value(state)
-        if variant == "no_discount":
-            sample = reward + future
-        else:
-            sample = reward + gamma * future
-        old = q.get((state, action), 0.0)
-        if variant == "swapped":
-            q[(state, action)] = alpha * old + (1 - alpha) * sample
-        else:
-            q[(state, action)] = (1 - alpha) * old + alpha * sample
-    return q
+    tables, done = {}, 0
+    for after in sorted({checkpoint["after"] for checkpoint in data["checkpoints"]}):
+        for state, action, next_state, reward in transitions[done:after]:
+            future = value(next_state)
+            if variant == "taken":
+                future = q.get((next_state, action), 0.0)
+            elif variant == "current" or (
+                variant == "terminal_counted" and not mdp.getPossibleActions(next_state)
+            ):
+                future = value(state)
+            sample = reward + (1.0 if variant == "no_discount" else gamma) * future
+            if variant == "no_future":
+                sample = reward
+            old = q.get((state, action), 0.0)
+            if variant == "swapped":
+                new = alpha * old + (1 - alpha) * sample
+            elif variant == "old_new_swapped":
+                new = old + alpha * (old - sample)
+            elif variant == "alpha_outside":
+                new = (1 - alpha) * old + alpha * reward + gamma * future
+            else:
+                new = (1 - alpha) * old + alpha * sample
+            q[(state, action)] = new
+        done = after
+        tables[after] = dict(q)
+    return tables
 
 
-def mistake_hint(data: dict, position: int, output: dict, mismatches) -> str:
+def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
+    """A hint for the first failing checkpoint (``position``) of ``outputs``: a reading
+    that is wrong while the Q-values are right, or the known mistakes whose Q-values the
+    agent's match at every checkpoint where they are all numbers, that one included."""
     if any(m.what == "value" for m in mismatches) and not any(
         m.what == "qvalue" for m in mismatches
     ):
-        return "the Q-values are right but the values are not: check computeValueFromQValues"
+        return READINGS["values"]
     if mismatches and all(m.what == "policy" for m in mismatches):
-        return "the Q-values are right but the greedy action is not: check computeActionFromQValues"
+        return READINGS["policy"]
     if data["agent"].get("extractor", "IdentityExtractor") != "IdentityExtractor":
         return ""  # the simulations below are tabular
     if data["agent"]["class"] != "QLearningAgent":
         return ""  # ... and without an exploration function
-    after = data["checkpoints"][position]["after"]
-    actual = compare.index_outputs(output)["qvalues"]
-    if not actual or not all(isinstance(v, float) for v in actual.values()):
-        return ""
+    readings = []
+    for position_, (checkpoint, output) in enumerate(zip(data["checkpoints"], outputs)):
+        actual = compare.index_outputs(output)["qvalues"]
+        if all(isinstance(v, float) for v in actual.values()):
+            readings.append((checkpoint["after"], actual))
+        elif position_ == position:
+            return ""
     tolerance = compare.tolerance_of(data)
-    matches = [
-        hint
-        for variant, hint in MISTAKES.items()
-        if all(
-            compare.close(actual[key], simulate(data, after, variant).get(key, 0.0), tolerance)
-            for key in actual
+
+    def agrees(variant):
+        tables = simulate(data, variant)
+        return all(
+            compare.close(value, tables[after].get(key, 0.0), tolerance)
+            for after, actual in readings
+            for key, value in actual.items()
         )
-    ]
+
+    matches = [hint for variant, hint in MISTAKES.items() if agrees(variant)]
     if len(matches) > 1:
         return "your Q-values match more than one known mistake: " + "; or ".join(
             m.removeprefix("your Q-values match ") for m in matches

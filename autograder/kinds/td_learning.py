@@ -1,7 +1,7 @@
-"""Temporal-difference value learning (``TDAgent``): one agent, built with ``alpha``,
-``discount`` and the ``initial_values``, is fed every transition of the episodes in
-order through ``update``; at each checkpoint (after that many transitions) the values of
-every state of the episodes are read."""
+"""Temporal-difference value learning (``TDAgent``): at each checkpoint (after that many
+transitions) a fresh agent, built with ``alpha``, ``discount`` and the ``initial_values``,
+is fed that many transitions of the episodes in order through ``update``; then the
+values of every state of the episodes are read."""
 
 from __future__ import annotations
 
@@ -19,21 +19,20 @@ def work(payload: dict, ctx) -> dict:
     spec = payload["agent"]
     cls = _common.load_agent_class(ctx, spec["class"])
     values = initial(spec)
-    agent = ctx.call(
-        f"constructing {cls.__name__}(alpha={spec['alpha']}, discount={spec['discount']}, "
-        f"values={values!r})",
-        cls,
-        spec["alpha"],
-        spec["discount"],
-        values,
-    )
     states = _passive.states_of(payload["episodes"])
     transitions = _passive.flat({"episodes": payload["episodes"]})
-    outputs, done = [], 0
-    for count in payload["counts"]:
-        for transition in transitions[done:count]:
+    outputs = []
+    for count in payload["counts"]:  # a fresh agent each: reading may change one
+        agent = ctx.call(
+            f"constructing {cls.__name__}(alpha={spec['alpha']}, discount={spec['discount']}, "
+            f"values={values!r})",
+            cls,
+            spec["alpha"],
+            spec["discount"],
+            dict(values),
+        )
+        for transition in transitions[:count]:
             _passive.observe(ctx, agent, transition, "update")
-        done = count
         outputs.append({"values": _passive.read_values(agent, ctx, states)})
     return {"checkpoints": outputs}
 
@@ -50,12 +49,15 @@ def simulate(data: dict, count: int, learn_about: str) -> dict:
     return values
 
 
+HINT = "your update changes the value of the state reached; update the state left"
+
+
 def hint(data, position, output) -> str:
     from autograder import compare
 
     count = data["checkpoints"][position][COUNT]
     if _passive.matches(output, simulate(data, count, "reached"), compare.tolerance_of(data)):
-        return "your update changes the value of the state reached; update the state left"
+        return HINT
     return ""
 
 
