@@ -159,3 +159,11 @@ def test_the_tie_bounds_hold_the_stated_probability():
         assert m * tail_probability(calls, share, least + 1, calls) > 1e-9
     assert total <= ties["false_failure_probability"] * 1.001
     assert ties["false_failure_probability"] + data["bounds"]["false_failure_probability"] <= 1e-6
+
+
+def test_a_tie_failure_of_a_hidden_test_names_no_expected_action(base):
+    folder = validity.folder("q_buggy", "first_best_ties", base)
+    (result,) = validity.grade(folder, ["q7"], hide_expected=True).values()
+    (failed,) = [test for test in result.tests if not test.passed]
+    assert "tie for the best Q-value are too uneven" in failed.message
+    assert not any(action in failed.message for action in ("'north'", "'west'", "'east'"))

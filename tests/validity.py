@@ -57,8 +57,8 @@ class LocalSession(grading.Session):
     """A ``grading.Session`` that runs each request in this process (its answers checked
     as a worker's are)."""
 
-    def __init__(self, agent_dir: str):
-        self.options = grading.Options(agent_dir, pictures_dir=None)
+    def __init__(self, agent_dir: str, hide_expected: bool = False):
+        self.options = grading.Options(agent_dir, pictures_dir=None, hide_expected=hide_expected)
         self.current = None
         self.output = ""
         self.context = _Context(agent_dir)
@@ -88,12 +88,13 @@ def question(qid: str) -> discovery.Question:
     return found
 
 
-def grade(agent_dir: str, questions, seed: int = 0) -> dict:
+def grade(agent_dir: str, questions, seed: int = 0, hide_expected: bool = False) -> dict:
     """``{question id: QuestionResult}`` for ``agent_dir``, every question graded on its
     own (no question is skipped because one it builds on lost points). ``seed`` seeds
-    the global ``random`` first, as a fresh worker's differs from run to run."""
+    the global ``random`` first, as a fresh worker's differs from run to run;
+    ``hide_expected`` grades as hidden tests are graded."""
     random.seed(seed)
-    session = LocalSession(agent_dir)
+    session = LocalSession(agent_dir, hide_expected)
     return {qid: grading.grade_question(question(qid), session) for qid in questions}
 
 
