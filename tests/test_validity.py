@@ -125,6 +125,7 @@ def test_every_hint_is_the_expected_hint_of_some_wrong_variant():
 
     texts = [
         *q_learning_replay.MISTAKES.values(),
+        *q_learning_replay.WEIGHT_MISTAKES.values(),
         *q_learning_replay.READINGS.values(),
         *model_based.HINTS.values(),
         direct_evaluation.HINT,

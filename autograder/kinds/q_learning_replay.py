@@ -253,13 +253,15 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
         return READINGS["values"]
     if mismatches and all(m.what == "policy" for m in mismatches):
         return READINGS["policy"]
-    if data["agent"].get("extractor", "IdentityExtractor") != "IdentityExtractor":
-        return ""  # the simulations below are tabular
-    if data["agent"]["class"] != "QLearningAgent":
-        return ""  # ... and without an exploration function
+    if data["agent"]["class"] == "ApproximateQAgent":
+        what, known, simulation = "weights", WEIGHT_MISTAKES, simulate_weights
+    elif data["agent"]["class"] == "QLearningAgent":
+        what, known, simulation = "qvalues", MISTAKES, simulate
+    else:
+        return ""  # no simulation with an exploration function
     readings = []
     for position_, (checkpoint, output) in enumerate(zip(data["checkpoints"], outputs)):
-        actual = compare.index_outputs(output)["qvalues"]
+        actual = compare.index_outputs(output)[what]
         if all(isinstance(v, float) for v in actual.values()):
             readings.append((checkpoint["after"], actual))
         elif position_ == position:
@@ -267,19 +269,58 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
     tolerance = compare.tolerance_of(data)
 
     def agrees(variant):
-        tables = simulate(data, variant)
+        tables = simulation(data, variant)
         return all(
             compare.close(value, tables[after].get(key, 0.0), tolerance)
             for after, actual in readings
             for key, value in actual.items()
         )
 
-    matches = [hint for variant, hint in MISTAKES.items() if agrees(variant)]
+    matches = [hint for variant, hint in known.items() if agrees(variant)]
+    prefix = f"your {'weights' if what == 'weights' else 'Q-values'} match "
     if len(matches) > 1:
-        return "your Q-values match more than one known mistake: " + "; or ".join(
-            m.removeprefix("your Q-values match ") for m in matches
+        return f"{prefix}more than one known mistake: " + "; or ".join(
+            m.removeprefix(prefix) for m in matches
         )
     return matches[0] if matches else ""
+
+
+WEIGHT_MISTAKES = {
+    "no_value": "your weights match an update that leaves out the feature's value: "
+    "w[f] += alpha * difference * f(state, action)",
+    "value_squared": "your weights match an update that multiplies by the feature's value "
+    "twice: w[f] += alpha * difference * f(state, action), once",
+}
+
+
+def simulate_weights(data: dict, variant: str) -> dict:
+    """``{after: weights}`` at each checkpoint of approximate Q-learning with a known
+    mistake (a key of WEIGHT_MISTAKES) or none, with the test's feature extractor."""
+    from environments.classic import featureExtractors
+
+    mdp = _common.check_environment(data["environment"], "")
+    extractor = getattr(featureExtractors, data["agent"]["extractor"])()
+    alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
+    weights: dict = {}
+
+    def q_value(state, action):
+        features = extractor.getFeatures(state, action)
+        return sum(weights.get(f, 0.0) * v for f, v in features.items())
+
+    transitions = [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]]
+    tables, done = {}, 0
+    for after in sorted({checkpoint["after"] for checkpoint in data["checkpoints"]}):
+        for state, action, next_state, reward in transitions[done:after]:
+            future = max(
+                (q_value(next_state, a) for a in mdp.getPossibleActions(next_state)), default=0.0
+            )
+            difference = reward + gamma * future - q_value(state, action)
+            for feature, value in extractor.getFeatures(state, action).items():
+                step = {"no_value": 1.0, "value_squared": value * value}.get(variant, value)
+                weights[feature] = weights.get(feature, 0.0) + alpha * difference * step
+        done = after
+        tables[after] = dict(weights)
+    return tables
 
 
 def from_spec(spec: dict) -> dict:
