@@ -474,7 +474,7 @@ def test_the_reference_with_forged_answers_scores_what_they_deserve(tmp_path):
     folder = patched(tmp_path, "reference", TRUNCATE)
     scores, data, result = graded_everywhere(folder, tmp_path)
     assert scores.pop("q5") == 0  # every prioritized-sweeping answer lacks a checkpoint
-    assert scores.pop("q7") == 2  # the counting tests fail, the live ones pass
+    assert scores.pop("q7") == pytest.approx(4 * 2 / 5)  # the 3 counting tests fail, 2 live pass
     assert scores.pop("q9") == 1  # the replay passes, the live tests lack actions
     full = {"q1": 6, "q2": 1, "q3": 5, "q4": 6, "q6": 6, "q8": 1, "q10": 3}
     full.update({"q11": 2, "q12": 2, "q13": 3, "q14": 3})
