@@ -325,7 +325,7 @@ def _grade(args, started: float | None = None) -> int:
         raise GraderError("the student folder does not exist", shown(student_dir))
     student_dir = find_agent_folder(student_dir)
     if args.test:
-        questions = [discovery.single_test(args.test)]
+        questions = [discovery.single_test(args.test, args.test_dir or TEST_DIR)]
     else:
         questions = discovery.discover(args.test_dir or TEST_DIR, _selected(args))
     notes = []

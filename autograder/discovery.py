@@ -12,7 +12,7 @@ import os
 import re
 from dataclasses import dataclass, field
 
-from autograder import kinds, schema
+from autograder import kinds, manifest, schema
 from autograder.errors import GraderError
 from autograder.paths import shown
 
@@ -54,9 +54,15 @@ def natural_key(text: str):
 
 
 def read_json(path: str):
+    return _read(path)[0]
+
+
+def _read(path: str):
+    """``(document, digest)`` of the JSON file ``path``."""
     try:
-        with open(path, encoding="utf-8") as handle:
-            return json.load(handle)
+        with open(path, "rb") as handle:
+            raw = handle.read()
+        return json.loads(raw.decode("utf-8")), manifest.digest(raw)
     except FileNotFoundError:
         raise GraderError("file not found", shown(path)) from None
     except json.JSONDecodeError as error:
@@ -68,13 +74,15 @@ def read_json(path: str):
         raise GraderError(f"cannot read the file: {error}", shown(path)) from None
 
 
-def load_test(path: str) -> TestCase:
-    """Read, validate and check one test file."""
-    data = read_json(path)
-    where = shown(path)
-    schema.validate(data, "test", where)
-    schema.validate(data, data["kind"], where)
-    kinds.get(data["kind"]).check(data, where)
+def load_test(path: str, known: frozenset[str] = frozenset()) -> TestCase:
+    """Read one test file; validate and check it unless its digest is in ``known`` (the
+    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`)."""
+    data, digest = _read(path)
+    if digest not in known:
+        where = shown(path)
+        schema.validate(data, "test", where)
+        schema.validate(data, data["kind"], where)
+        kinds.get(data["kind"]).check(data, where)
     return TestCase(
         id=os.path.basename(path),
         path=path,
@@ -85,10 +93,11 @@ def load_test(path: str) -> TestCase:
     )
 
 
-def load_question(folder: str) -> Question:
+def load_question(folder: str, known: frozenset[str] = frozenset()) -> Question:
     path = os.path.join(folder, "question.json")
-    data = read_json(path)
-    schema.validate(data, "question", shown(path))
+    data, digest = _read(path)
+    if digest not in known:
+        schema.validate(data, "question", shown(path))
     question = Question(
         id=os.path.basename(os.path.normpath(folder)),
         title=data["title"],
@@ -101,7 +110,7 @@ def load_question(folder: str) -> Question:
         (name for name in os.listdir(folder) if name.endswith(".json") and name != "question.json"),
         key=natural_key,
     )
-    question.tests = [load_test(os.path.join(folder, name)) for name in names]
+    question.tests = [load_test(os.path.join(folder, name), known) for name in names]
     return question
 
 
@@ -128,16 +137,21 @@ def question_ids(test_dir: str) -> list[str]:
 def question_titles(test_dir: str) -> list[tuple[str, str, float]]:
     """``(id, title, points)`` for each question, reading only the question files."""
     rows = []
+    known = manifest.known(test_dir)
     for folder in question_folders(test_dir):
         path = os.path.join(folder, "question.json")
-        data = read_json(path)
-        schema.validate(data, "question", shown(path))
+        data, digest = _read(path)
+        if digest not in known:
+            schema.validate(data, "question", shown(path))
         rows.append((os.path.basename(folder), data["title"], float(data["points"])))
     return rows
 
 
-def discover(test_dir: str, only: list[str] | None = None) -> list[Question]:
-    """Every question of ``test_dir`` (or those named in ``only``, in that order's sort)."""
+def discover(
+    test_dir: str, only: list[str] | None = None, revalidate: bool = False
+) -> list[Question]:
+    """Every question of ``test_dir`` (or those named in ``only``, in that order's sort).
+    Files its manifest records are not validated again, unless ``revalidate``."""
     folders = question_folders(test_dir)
     by_id = {os.path.basename(folder): folder for folder in folders}
     if only:
@@ -149,7 +163,8 @@ def discover(test_dir: str, only: list[str] | None = None) -> list[Question]:
                 f"{', '.join(by_id) or '(none)'}"
             )
         folders = [by_id[qid] for qid in by_id if qid in only]
-    return [load_question(folder) for folder in folders]
+    known = frozenset() if revalidate else manifest.known(test_dir)
+    return [load_question(folder, known) for folder in folders]
 
 
 def _known_id(name: str, ids) -> str:
@@ -160,9 +175,11 @@ def _known_id(name: str, ids) -> str:
     return same[0] if len(same) == 1 else name
 
 
-def single_test(path: str) -> Question:
-    """A question made of one test file given with ``-t`` (one point by default)."""
-    test = load_test(os.path.abspath(path))
+def single_test(path: str, test_dir: str | None = None) -> Question:
+    """A question made of one test file given with ``-t`` (one point by default); not
+    validated again when ``test_dir``'s manifest records its content."""
+    known = manifest.known(test_dir) if test_dir else frozenset()
+    test = load_test(os.path.abspath(path), known)
     return Question(
         id=os.path.splitext(os.path.basename(path))[0],
         title=test.description or os.path.basename(path),

@@ -14,6 +14,13 @@ ignored. A number must be finite (JSON has no NaN; Python's reader accepts it).
 
 The same validator checks the worker's answers against the answer schemas of the kinds
 (:func:`problem`), which are Python dicts beside each kind's code.
+
+The verdict comes first from ``jsonschema-rs`` when it is installed (a compiled
+validator, 40 to 170 times faster on our documents; docs/design-notes.md, item 53): a
+document it accepts is valid. Only a document it refuses (or cannot read) goes through
+the validator below, which gives the verdict and the message naming the field, so the
+messages are ours whatever the library says. Where the library is missing, the validator
+below does all the work, as slowly as before.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ from autograder.errors import GraderError
 from autograder.paths import SCHEMA_DIR
 
 _cache: dict[str, dict] = {}
+_compiled: dict[str, object] = {}  # a schema's name, or an answer schema's JSON -> validator
+_library: list = []  # [the jsonschema_rs module, its registry of our schemas] once loaded
 
 _TYPES = {
     "object": lambda v: isinstance(v, dict),
@@ -63,18 +72,60 @@ class SchemaViolation(Exception):
         super().__init__(f"{field}: {message}")
 
 
-def validate(document, schema_name: str, path: str | None = None) -> None:
-    """Raise :class:`GraderError` naming ``path`` and the field when ``document`` is invalid."""
+def _rs():
+    """``(jsonschema_rs, registry of the published schemas)``, or None without the library."""
+    if not _library:
+        try:
+            import jsonschema_rs
+        except ImportError:  # pragma: no cover - the library is a dependency
+            _library.append(None)
+        else:
+            names = sorted(name for name in os.listdir(SCHEMA_DIR) if name.endswith(".json"))
+            resources = [(name, load_schema(name[:-5])) for name in names]
+            _library.append((jsonschema_rs, jsonschema_rs.Registry(resources)))
+    return _library[0]
+
+
+def _accepted(document, key: str, schema: dict, published: bool) -> bool:
+    """True when the compiled validator of ``schema`` accepts ``document``; False when it
+    refuses it, is not installed or fails (our validator then decides)."""
+    validator = _compiled.get(key)
+    if validator is None:
+        library = _rs()
+        if library is None:
+            return False
+        module, registry = library
+        try:
+            if published:
+                validator = module.validator_for(schema, registry=registry)
+            else:
+                validator = module.validator_for(schema)
+        except Exception:  # a schema the library cannot compile: ours decides
+            validator = False
+        _compiled[key] = validator
+    if validator is False:
+        return False
+    try:
+        return validator.is_valid(document)
+    except Exception:  # a value it cannot read (a subclass of str, a tuple): ours decides
+        return False
+
+
+def validate(document, schema_name: str, path: str | None = None, library: bool = True) -> None:
+    """Raise :class:`GraderError` naming ``path`` and the field when ``document`` is invalid
+    (``library=False``: our validator alone, for the tests that compare the two)."""
     schema = load_schema(schema_name)
+    if library and _accepted(document, schema_name, schema, published=True):
+        return
     try:
         _check(document, schema, schema, "")
     except SchemaViolation as violation:
         raise GraderError(violation.message, path, violation.field or "(top level)") from None
 
 
-def is_valid(document, schema_name: str) -> bool:
+def is_valid(document, schema_name: str, library: bool = True) -> bool:
     try:
-        validate(document, schema_name)
+        validate(document, schema_name, library=library)
     except GraderError:
         return False
     return True
@@ -82,6 +133,9 @@ def is_valid(document, schema_name: str) -> bool:
 
 def problem(document, schema: dict) -> str | None:
     """Where and how ``document`` breaks ``schema`` (a schema given as a dict), or None."""
+    key = json.dumps(schema, sort_keys=True)
+    if _accepted(document, key, schema, published=False):
+        return None
     try:
         _check(document, schema, schema, "")
     except SchemaViolation as violation:

@@ -52,6 +52,7 @@ def test_stored_files_are_valid_for_both(name, document):
     kind = "question" if name == "question.json" else document["kind"]
     assert library_valid(document, kind)
     assert schema.is_valid(document, kind)
+    assert schema.is_valid(document, kind, library=False)
 
 
 def small_test():
@@ -103,6 +104,6 @@ def test_validator_agrees_with_jsonschema_on_mutated_documents(path, operation, 
         parent["unexpected"] = value
     else:
         parent.append(value)
-    assert schema.is_valid(document, "value_iteration") == library_valid(
-        document, "value_iteration"
-    )
+    expected = library_valid(document, "value_iteration")
+    assert schema.is_valid(document, "value_iteration") == expected
+    assert schema.is_valid(document, "value_iteration", library=False) == expected

@@ -3,7 +3,9 @@
 It reads ``test_cases/specs/QUESTION.json`` (a question's title, points and the inputs of
 each test), computes every expectation with the agents in ``reference/`` (run in a worker,
 exactly as students' code is) and writes ``test_cases/QUESTION/``. The same spec gives the
-same bytes. Files that would change are not overwritten without ``--force``.
+same bytes. Files that would change are not overwritten without ``--force``. The files
+it wrote (or found as it would write them) are recorded in the test folder's manifest
+as validated (:mod:`autograder.manifest`).
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import json
 import os
 import sys
 
-from autograder import discovery, jsonfmt, kinds, schema
+from autograder import discovery, jsonfmt, kinds, manifest, schema
 from autograder.errors import GraderError
 from autograder.instructor.reference import ReferenceRunner
 from autograder.paths import REFERENCE_DIR, SPEC_DIR, TEST_DIR, shown
@@ -66,7 +68,7 @@ def run(args) -> int:
     if not names:
         raise GraderError("name the questions to generate, or give --all")
     runner = ReferenceRunner(args.reference_dir)
-    changed_without_force = []
+    changed_without_force, validated = [], []
     try:
         for name in names:
             spec_path = os.path.join(args.spec_dir, f"{name}.json")
@@ -87,6 +89,8 @@ def run(args) -> int:
                 status = _write(path, jsonfmt.dumps(content), args.force)
                 if status == "kept":
                     changed_without_force.append(path)
+                else:
+                    validated.append(path)
                 print(f"{status:>9}  {shown(path)}")
                 now = content.get("recorded_with") if isinstance(content, dict) else None
                 if status != "unchanged" and before and now and before != now:
@@ -97,6 +101,8 @@ def run(args) -> int:
                     )
     finally:
         runner.close()
+        if validated:
+            manifest.record(args.test_dir, validated)
     if changed_without_force:
         print(
             f"{len(changed_without_force)} file(s) would change and were left as they are; "

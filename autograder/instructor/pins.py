@@ -24,7 +24,7 @@ LOCKS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "locks")
 PYTHONS = ("3.10", "3.11", "3.12", "3.13")  # oldest first
 # The Gradescope base images we claim, with the Python each one ships.
 IMAGES = {"ubuntu-22.04": "3.10", "ubuntu-24.04": "3.12"}
-RUNTIME = ("numpy", "pymunk", "matplotlib")
+RUNTIME = ("numpy", "pymunk", "matplotlib", "jsonschema-rs")
 PLATFORMS = ("manylinux_2_28_x86_64", "manylinux_2_17_x86_64", "manylinux2014_x86_64")
 
 

@@ -1,17 +1,21 @@
 """``python -m autograder verify [QUESTION ...]``: the stored test files still agree.
 
-Every test file is checked against its schema (by discovery) and its expectations are
-derived again from the reference; the first difference is reported with the file and the
-field (exit 2). Then every question's write-up (``README.md``) is checked: it exists, its
-headline and stated points agree with ``question.json``, and every command it shows runs
-(:func:`autograder.instructor.assignment.check`).
+Every test file is checked against its schema (by discovery, whatever the manifest says)
+and its expectations are derived again from the reference; the first difference is
+reported with the file and the field (exit 2). Then every question's write-up
+(``README.md``) is checked: it exists, its headline and stated points agree with
+``question.json``, and every command it shows runs
+(:func:`autograder.instructor.assignment.check`). When all agree, the files are recorded
+in the test folder's manifest (``validated.json``), so that grading does not validate them
+again (:mod:`autograder.manifest`).
 """
 
 from __future__ import annotations
 
 import copy
+import os
 
-from autograder import compare, discovery, kinds
+from autograder import compare, discovery, kinds, manifest
 from autograder.display import show_state
 from autograder.errors import GraderError
 from autograder.instructor import assignment
@@ -29,7 +33,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    questions = discovery.discover(args.test_dir, args.questions or None)
+    questions = discovery.discover(args.test_dir, args.questions or None, revalidate=True)
     runner = ReferenceRunner(args.reference_dir)
     count = 0
     try:
@@ -42,6 +46,9 @@ def run(args) -> int:
     print(f"verified {count} test files in {len(questions)} questions against the reference")
     commands = assignment.check(args.test_dir, questions, args.reference_dir)
     print(f"checked the {len(questions)} write-ups; the {commands} commands they show run")
+    files = [os.path.join(question.path, "question.json") for question in questions]
+    files += [test.path for question in questions for test in question.tests]
+    manifest.record(args.test_dir, files)
     return 0
 
 

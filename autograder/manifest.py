@@ -1,0 +1,101 @@
+"""Which stored test files are known to be valid: ``<test_dir>/validated.json``.
+
+Validating a test file against its schemas is the instructor's side of the work:
+``generate`` validates what it writes and ``verify`` validates every stored file; both
+then record the digest of each file they validated. At grading time discovery skips the
+schema validation of a file whose digest is recorded and validates every other one (a
+file edited by hand since, a file of another folder given with ``-t``), so a malformed
+file is still refused naming the file and the field (docs/design-notes.md, item 52).
+
+A digest is SHA-256 of the file's bytes with CRLF read as LF (a checkout on Windows
+keeps its manifest), so a record is a property of the content, not of the path: a copy
+of the test folder (a Gradescope package, a handout) keeps its records. The manifest
+also records a digest of the published schemas; when they change, no record counts.
+A manifest that is missing, unreadable or stale costs time, never a wrong verdict.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+
+from autograder.paths import SCHEMA_DIR
+
+NAME = "validated.json"
+FORMAT = "rlgrade.validated/1"
+
+_schemas_digest: str | None = None
+
+
+def digest(raw: bytes) -> str:
+    return hashlib.sha256(raw.replace(b"\r\n", b"\n")).hexdigest()
+
+
+def schemas_digest() -> str:
+    """One digest of every published schema (names and contents)."""
+    global _schemas_digest
+    if _schemas_digest is None:
+        combined = hashlib.sha256()
+        for name in sorted(os.listdir(SCHEMA_DIR)):
+            if name.endswith(".json"):
+                with open(os.path.join(SCHEMA_DIR, name), "rb") as handle:
+                    combined.update(name.encode() + b"\0" + digest(handle.read()).encode())
+        _schemas_digest = combined.hexdigest()
+    return _schemas_digest
+
+
+def _read(test_dir: str) -> dict[str, str]:
+    """The manifest's records ``{relative path: digest}``; empty when it is missing,
+    malformed or made against other schemas."""
+    try:
+        with open(os.path.join(test_dir, NAME), "rb") as handle:
+            data = json.loads(handle.read().decode("utf-8"))
+    except (OSError, ValueError):
+        return {}
+    if not isinstance(data, dict) or data.get("schema") != FORMAT:
+        return {}
+    files = data.get("files")
+    if data.get("schemas") != schemas_digest() or not isinstance(files, dict):
+        return {}
+    return {path: value for path, value in files.items() if isinstance(value, str)}
+
+
+def known(test_dir: str) -> frozenset[str]:
+    """The digests of the files recorded as valid in ``test_dir``'s manifest."""
+    return frozenset(_read(test_dir).values())
+
+
+def record(test_dir: str, paths) -> str:
+    """Record the files ``paths`` (just validated) in ``test_dir``'s manifest, keeping
+    the records of other files that still have the recorded content. The manifest is
+    written only when its text changes. Returns its path."""
+    records = {}
+    for relative, value in _read(test_dir).items():
+        try:
+            with open(os.path.join(test_dir, relative), "rb") as handle:
+                if digest(handle.read()) == value:
+                    records[relative] = value
+        except OSError:
+            pass
+    for path in paths:
+        relative = os.path.relpath(path, test_dir).replace(os.sep, "/")
+        with open(path, "rb") as handle:
+            records[relative] = digest(handle.read())
+    from autograder import discovery, jsonfmt
+
+    ordered = dict(sorted(records.items(), key=lambda item: discovery.natural_key(item[0])))
+    document = {"schema": FORMAT, "schemas": schemas_digest(), "files": ordered}
+    target = os.path.join(test_dir, NAME)
+    text = jsonfmt.dumps(document)
+    try:
+        with open(target, encoding="utf-8") as handle:
+            if handle.read() == text:
+                return target
+    except (OSError, ValueError):
+        pass
+    temporary = target + ".tmp"
+    with open(temporary, "w", encoding="utf-8", newline="\n") as handle:
+        handle.write(text)
+    os.replace(temporary, target)
+    return target

@@ -1,0 +1,146 @@
+"""The manifest of validated test files (``test_cases/validated.json``): what it records is
+not validated again at grading time; everything else still is."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import pytest
+
+from autograder import discovery, kinds, manifest, schema
+from autograder.errors import GraderError
+
+from .conftest import ROOT
+
+TEST_CASES = os.path.join(ROOT, "test_cases")
+
+
+def every_stored_file(test_dir=TEST_CASES):
+    for folder in discovery.question_folders(test_dir):
+        for name in sorted(os.listdir(folder)):
+            if name.endswith(".json"):
+                yield os.path.join(folder, name)
+
+
+def test_the_stored_manifest_records_every_stored_test_file():
+    known = manifest.known(TEST_CASES)
+    stale = [
+        os.path.relpath(path, TEST_CASES)
+        for path in every_stored_file()
+        if manifest.digest(open(path, "rb").read()) not in known  # noqa: SIM115
+    ]
+    assert not stale, (
+        f"test files changed since the manifest was written: {', '.join(stale)}; "
+        "run `python -m autograder verify` (it records them in test_cases/validated.json)"
+    )
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """How often the schemas and the kinds' checks are asked to validate a file."""
+    calls = []
+    validate, get = schema.validate, kinds.get
+
+    def counting_validate(document, name, *args, **kw):
+        calls.append(name)
+        return validate(document, name, *args, **kw)
+
+    class Counting:
+        def __init__(self, kind):
+            self.kind = kind
+
+        def check(self, data, where):
+            calls.append("check")
+            return self.kind.check(data, where)
+
+        def __getattr__(self, name):
+            return getattr(self.kind, name)
+
+    monkeypatch.setattr(schema, "validate", counting_validate)
+    monkeypatch.setattr(kinds, "get", lambda name: Counting(get(name)))
+    return calls
+
+
+def copy_of(tmp_path, *questions):
+    for question in questions:
+        shutil.copytree(os.path.join(TEST_CASES, question), tmp_path / question)
+    return str(tmp_path)
+
+
+def test_recorded_files_are_read_without_validating_them(tmp_path, counted):
+    test_dir = copy_of(tmp_path, "q1", "q6")
+    discovery.discover(test_dir)
+    assert counted.count("check") == 12 and "question" in counted  # no manifest yet
+    manifest.record(test_dir, every_stored_file(test_dir))
+    counted.clear()
+    questions = discovery.discover(test_dir)
+    assert counted == []
+    assert [len(question.tests) for question in questions] == [6, 6]
+    assert discovery.discover(test_dir, revalidate=True) and counted.count("check") == 12
+
+
+def test_a_file_edited_by_hand_is_validated_and_refused_with_file_and_field(tmp_path, counted):
+    test_dir = copy_of(tmp_path, "q1")
+    manifest.record(test_dir, every_stored_file(test_dir))
+    path = tmp_path / "q1" / "04-discount-grid.json"
+    data = json.loads(path.read_text(encoding="utf-8"))
+    data["agent"]["discount"] = "0.9"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    with pytest.raises(GraderError) as raised:
+        discovery.discover(test_dir)
+    assert raised.value.path.endswith("04-discount-grid.json")
+    assert raised.value.field == "agent.discount"
+    assert counted.count("test") == 1  # the other files of q1 were not validated
+
+
+def test_records_are_of_contents_not_paths_and_survive_crlf(tmp_path, counted):
+    test_dir = copy_of(tmp_path, "q1")
+    manifest.record(test_dir, every_stored_file(test_dir))
+    path = tmp_path / "q1" / "01-tiny-column.json"
+    path.write_bytes(path.read_bytes().replace(b"\n", b"\r\n"))
+    discovery.single_test(str(path), test_dir)
+    discovery.discover(test_dir)
+    assert counted == []
+    discovery.single_test(str(path))  # no manifest named: validated
+    assert "test" in counted
+
+
+def test_a_manifest_made_against_other_schemas_counts_for_nothing(tmp_path, counted):
+    test_dir = copy_of(tmp_path, "q1")
+    target = manifest.record(test_dir, every_stored_file(test_dir))
+    with open(target, encoding="utf-8") as handle:
+        document = json.load(handle)
+    assert document["schemas"] == manifest.schemas_digest()
+    document["schemas"] = "0" * 64
+    with open(target, "w", encoding="utf-8") as handle:
+        json.dump(document, handle)
+    assert manifest.known(test_dir) == frozenset()
+    discovery.discover(test_dir)
+    assert counted.count("check") == 6
+
+
+def test_record_keeps_records_of_unchanged_files_and_drops_changed_ones(tmp_path):
+    test_dir = copy_of(tmp_path, "q1")
+    files = list(every_stored_file(test_dir))
+    manifest.record(test_dir, files)
+    before = os.stat(os.path.join(test_dir, manifest.NAME)).st_mtime_ns
+    manifest.record(test_dir, files[:1])  # the same records: the file is not written
+    assert os.stat(os.path.join(test_dir, manifest.NAME)).st_mtime_ns == before
+    with open(files[2], "a", encoding="utf-8") as handle:
+        handle.write("\n")
+    manifest.record(test_dir, files[:1])
+    with open(os.path.join(test_dir, manifest.NAME), encoding="utf-8") as handle:
+        recorded = json.load(handle)["files"]
+    assert sorted(recorded) == sorted(
+        os.path.relpath(path, test_dir) for path in files if path != files[2]
+    )
+
+
+def test_a_malformed_manifest_is_ignored(tmp_path):
+    test_dir = copy_of(tmp_path, "q1")
+    for text in ("{", "[]", '{"schema": "rlgrade.validated/1"}', "\xff"):
+        (tmp_path / manifest.NAME).write_text(text, encoding="latin-1")
+        assert manifest.known(test_dir) == frozenset()
+        assert len(discovery.discover(test_dir)[0].tests) == 6
