@@ -359,7 +359,7 @@ def _grade(args, started: float | None = None) -> int:
     student_dir = find_agent_folder(student_dir)
     course = None
     if args.test:
-        questions = [discovery.single_test(args.test)]
+        questions = [discovery.single_test(args.test, args.test_dir or TEST_DIR)]
     else:
         course = _course(args)
         if course is None:
