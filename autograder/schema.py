@@ -28,12 +28,13 @@ from __future__ import annotations
 import json
 import math
 import os
+from typing import Any
 
 from autograder.errors import GraderError
 from autograder.paths import SCHEMA_DIR
 
 _cache: dict[str, dict] = {}
-_compiled: dict[str, object] = {}  # a schema's name, or an answer schema's JSON -> validator
+_compiled: dict[str, Any] = {}  # a schema's name, or an answer schema's JSON -> validator
 _library: list = []  # [the jsonschema_rs module, its registry of our schemas] once loaded
 
 _TYPES = {

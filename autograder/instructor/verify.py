@@ -46,7 +46,7 @@ def run(args) -> int:
     print(f"verified {count} test files in {len(questions)} questions against the reference")
     commands = assignment.check(args.test_dir, questions, args.reference_dir)
     print(f"checked the {len(questions)} write-ups; the {commands} commands they show run")
-    files = [os.path.join(question.path, "question.json") for question in questions]
+    files = [os.path.join(q.path, "question.json") for q in questions if q.path is not None]
     files += [test.path for question in questions for test in question.tests]
     manifest.record(args.test_dir, files)
     return 0

@@ -90,7 +90,9 @@ def simulate(data: dict, count: int, normalize: str) -> dict:
 def simulate_rewards(data: dict, count: int, average: str) -> dict:
     """R^ averaged per (s, a, s') (right), per (s, a) over every outcome, or the last
     reward seen."""
-    sums, seen, last = {}, {}, {}
+    sums: dict = {}
+    seen: dict = {}
+    last: dict = {}
     for transition in _passive.flat({"episodes": data["episodes"][:count]}):
         s, a, t, reward = _passive.decoded(transition)
         key = (s, a) if average == "pair" else (s, a, t)
