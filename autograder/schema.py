@@ -90,7 +90,7 @@ def _rs():
 def _accepted(document, key: str, schema: dict, published: bool) -> bool:
     """True when the compiled validator of ``schema`` accepts ``document``; False when it
     refuses it, is not installed or fails (our validator then decides)."""
-    validator = _compiled.get(key)
+    validator: Any = _compiled.get(key)
     if validator is None:
         library = _rs()
         if library is None:
