@@ -450,3 +450,17 @@ def test_the_gradescope_package_carries_the_course_file(cli, tmp_path):
     with zipfile.ZipFile(archive) as package:
         with package.open("course.json") as handle:
             assert json.load(handle)["questions"][4]["id"] == "q5"
+
+
+def test_the_worked_example_of_the_instructors_guide_checks(tmp_path):
+    """docs/instructors.md's example course file is valid against the tests present."""
+    with open(os.path.join(ROOT, "docs", "instructors.md"), encoding="utf-8") as handle:
+        guide = handle.read()
+    example = guide.split("A worked example", 1)[1].split("```json\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "course.json"
+    path.write_text(example, encoding="utf-8")
+    found = course.load(str(path))
+    found.check(TEST_DIR)
+    assert [entry.id for entry in found.entries][:4] == ["q1", "q2", "q3", "q4"]
+    assert found.known_entry("q4").extra_credit
+    assert [board.measure for board in found.leaderboard] == ["crawler_speed"]
