@@ -53,10 +53,12 @@ def recorded_by_another_physics_engine(stored_path, fresh_path):
         f"{stored_path} differs although the physics is the same"
     )
     assert fresh["recorded_with"].startswith("pymunk ")
-    rest = {"transitions", "checkpoints", "recorded_with"}
+    rest = {"transitions", "checkpoints", "recorded_with", "timeout_s"}  # the limit: as above
     assert {k: v for k, v in stored.items() if k not in rest} == {
         k: v for k, v in fresh.items() if k not in rest
     }
+    old, new = stored.get("timeout_s"), fresh.get("timeout_s")
+    assert old is not None and new is not None and new / 2 <= old <= new * 2, (old, new)
     assert [t[:3] for t in stored["transitions"]] == [t[:3] for t in fresh["transitions"]]
 
 
