@@ -76,6 +76,8 @@ def test_a_correct_unusual_variant_gets_full_marks(base, family, name):
         if result.score < result.max_score
     }
     assert not lost
+    shown = {qid: validity.hints(result) for qid, result in results.items()}
+    assert not {qid: found for qid, found in shown.items() if found}
 
 
 def test_value_iteration_breaking_ties_at_random_gets_full_marks_on_every_run(base):
@@ -128,8 +130,8 @@ def test_every_hint_is_the_expected_hint_of_some_wrong_variant():
         *q_learning_replay.WEIGHT_MISTAKES.values(),
         *q_learning_replay.READINGS.values(),
         *model_based.HINTS.values(),
-        direct_evaluation.HINT,
-        td_learning.HINT,
+        *direct_evaluation.HINTS.values(),
+        *td_learning.HINTS.values(),
         q_learning_replay.exception_hint({"message": "KeyError: ((0, 0), 'north')"}),
         q_learning_replay.exception_hint({"message": "TypeError: 'NoneType' object"}),
     ]
@@ -168,3 +170,47 @@ def test_a_tie_failure_of_a_hidden_test_names_no_expected_action(base):
     (failed,) = [test for test in result.tests if not test.passed]
     assert "tie for the best Q-value are too uneven" in failed.message
     assert not any(action in failed.message for action in ("'north'", "'west'", "'east'"))
+
+
+# The kinds that name known mistakes, and the questions whose tests are of those kinds.
+HINTED = {
+    "q_learning_replay": ("q6", "q14"),
+    "crawler_replay": ("q9",),
+    "approximate_q_replay": ("q10",),
+    "model_based": ("q11",),
+    "direct_evaluation": ("q12",),
+    "td_learning": ("q13",),
+}
+
+
+def test_no_hint_names_a_mistake_in_the_right_answer(base):
+    """A hint is computed only for a failed test, from the answer alone: given the
+    reference's own answer as if each checkpoint in turn had failed, no hint fires."""
+    import shutil
+    import types
+
+    from autograder import kinds
+    from autograder.kinds import q_learning_replay
+
+    from .fixtures.variants import REFERENCE
+
+    folder = shutil.copytree(REFERENCE, base / "reference-for-hints")
+    session = validity.LocalSession(str(folder))
+    failing = [types.SimpleNamespace(what="qvalue")]
+    checked = 0
+    for kind_name, questions in HINTED.items():
+        kind = kinds.get(kind_name)
+        for qid in questions:
+            for test in validity.question(qid).tests:
+                if test.kind != kind_name:
+                    continue
+                answer = session.respond(test, kind.payload(test.data))
+                outputs = answer["result"]["checkpoints"]
+                for position in range(len(outputs)):
+                    if kind.source is q_learning_replay:
+                        hint = q_learning_replay.mistake_hint(test.data, position, outputs, failing)
+                    else:
+                        hint = kind.hint(test.data, position, outputs[position])
+                    assert hint == "", (qid, test.id, position, hint)
+                    checked += 1
+    assert checked > 50

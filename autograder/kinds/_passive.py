@@ -153,6 +153,23 @@ def grade_checkpoints(test, session, payload, label, hint=None) -> Outcome:
     return Outcome(False, message, details={"checkpoint": position})
 
 
+def known_mistake(data, position, output, count_name, simulate, hints) -> str:
+    """The hints of the known mistakes (``{variant: hint}``) whose simulated values
+    (``simulate(data, count, variant)``) the agent's match at the failing checkpoint,
+    several named together; none when the values are right there (``simulate(data,
+    count)``: the mistake is elsewhere)."""
+    count = data["checkpoints"][position][count_name]
+    tolerance = compare.tolerance_of(data)
+    if matches(output, simulate(data, count), tolerance):
+        return ""  # the values are right: the mistake is elsewhere
+    found = [
+        text
+        for variant, text in hints.items()
+        if matches(output, simulate(data, count, variant), tolerance)
+    ]
+    return "; or ".join(found)
+
+
 def matches(output: dict, simulated_values: dict, tolerance) -> bool:
     actual = compare.index_outputs(output)["values"]
     return bool(actual) and all(

@@ -26,33 +26,38 @@ def work(payload: dict, ctx) -> dict:
     return {"checkpoints": outputs}
 
 
-def simulate(data: dict, count: int, use_returns: bool) -> dict:
-    discount = data["agent"]["discount"]
+def simulate(data: dict, count: int, variant: str = "") -> dict:
+    """The values after ``count`` episodes of direct evaluation with a known mistake
+    (``variant``, a key of HINTS) or none (any other name)."""
+    discount = 1.0 if variant == "undiscounted" else data["agent"]["discount"]
     sums: dict = {}
     visits: dict = {}
     for episode in data["episodes"][:count]:
-        future = 0.0
+        future, returns = 0.0, []
         for transition in reversed(episode):
             s, _, _, reward = _passive.decoded(transition)
             future = reward + discount * future
-            sums[s] = sums.get(s, 0.0) + (future if use_returns else reward)
+            returns.append((s, reward if variant == "rewards" else future))
+        if variant == "first_visit":  # the return of the earliest visit of each state
+            returns = list(dict(returns).items())
+        for s, value in returns:
+            sums[s] = sums.get(s, 0.0) + value
             visits[s] = visits.get(s, 0) + 1
     return {s: sums[s] / visits[s] for s in sums}
 
 
-HINT = (
-    "your values are averages of the rewards; average the returns (the discounted sum of "
-    "the rewards from the visit to the end of the episode)"
-)
+HINTS = {
+    "rewards": "your values are averages of the rewards; average the returns (the "
+    "discounted sum of the rewards from the visit to the end of the episode)",
+    "undiscounted": "your values match returns without the discount: a reward k steps "
+    "after the visit counts discount ** k times",
+    "first_visit": "your values match averages over the first visit of each state in an "
+    "episode only; every visit counts, each with the return from that visit",
+}
 
 
 def hint(data, position, output) -> str:
-    from autograder import compare
-
-    count = data["checkpoints"][position][COUNT]
-    if _passive.matches(output, simulate(data, count, False), compare.tolerance_of(data)):
-        return HINT
-    return ""
+    return _passive.known_mistake(data, position, output, COUNT, simulate, HINTS)
 
 
 KIND = _passive.Passive(COUNT, work, hint)

@@ -277,6 +277,8 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
             for key, value in actual.items()
         )
 
+    if agrees("right"):
+        return ""  # right where they are numbers: no known mistake explains the failure
     matches = [hint for variant, hint in known.items() if agrees(variant)]
     prefix = f"your {'weights' if what == 'weights' else 'Q-values'} match "
     if len(matches) > 1:
@@ -291,6 +293,13 @@ WEIGHT_MISTAKES = {
     "w[f] += alpha * difference * f(state, action)",
     "value_squared": "your weights match an update that multiplies by the feature's value "
     "twice: w[f] += alpha * difference * f(state, action), once",
+    "assign": "your weights match an update that replaces each weight by the step: "
+    "w[f] += alpha * difference * f(state, action) moves it from where it was",
+    "no_future": "your weights match an update without the future term: the difference "
+    "is reward + discount * V(nextState) - Q(state, action)",
+    "no_discount": "your weights match an update that leaves out the discount",
+    "moving_difference": "your weights match an update that computes the difference again "
+    "after each weight moves: compute it once, before the loop over the features",
 }
 
 
@@ -302,6 +311,8 @@ def simulate_weights(data: dict, variant: str) -> dict:
     mdp = _common.check_environment(data["environment"], "")
     extractor = getattr(featureExtractors, data["agent"]["extractor"])()
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
+    if variant == "no_discount":
+        gamma = 1.0
     weights: dict = {}
 
     def q_value(state, action):
@@ -315,10 +326,14 @@ def simulate_weights(data: dict, variant: str) -> dict:
             future = max(
                 (q_value(next_state, a) for a in mdp.getPossibleActions(next_state)), default=0.0
             )
-            difference = reward + gamma * future - q_value(state, action)
+            target = reward + (0.0 if variant == "no_future" else gamma * future)
+            difference = target - q_value(state, action)
             for feature, value in extractor.getFeatures(state, action).items():
+                if variant == "moving_difference":
+                    difference = target - q_value(state, action)
                 step = {"no_value": 1.0, "value_squared": value * value}.get(variant, value)
-                weights[feature] = weights.get(feature, 0.0) + alpha * difference * step
+                kept = 0.0 if variant == "assign" else weights.get(feature, 0.0)
+                weights[feature] = kept + alpha * difference * step
         done = after
         tables[after] = dict(weights)
     return tables

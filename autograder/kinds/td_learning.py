@@ -37,28 +37,35 @@ def work(payload: dict, ctx) -> dict:
     return {"checkpoints": outputs}
 
 
-def simulate(data: dict, count: int, learn_about: str) -> dict:
+def simulate(data: dict, count: int, variant: str = "") -> dict:
+    """The values after ``count`` transitions of a TD learner with a known mistake
+    (``variant``, a key of HINTS) or none (any other name)."""
     spec = data["agent"]
     alpha, gamma = spec["alpha"], spec["discount"]
+    if variant == "swapped":
+        alpha = 1 - alpha
+    if variant == "no_discount":
+        gamma = 1.0
     values = initial(spec)
     for transition in _passive.flat(data)[:count]:
         s, _, t, reward = _passive.decoded(transition)
-        target = s if learn_about == "left" else t
+        target = t if variant == "reached" else s
         sample = reward + gamma * values.get(t, 0.0)
         values[target] = (1 - alpha) * values.get(target, 0.0) + alpha * sample
     return values
 
 
-HINT = "your update changes the value of the state reached; update the state left"
+HINTS = {
+    "reached": "your update changes the value of the state reached; update the state left",
+    "no_discount": "your values match an update that leaves out the discount: the sample "
+    "is reward + discount * V(nextState)",
+    "swapped": "your values match an update with alpha and (1 - alpha) swapped: "
+    "(1 - alpha) weighs the old value, alpha the sample",
+}
 
 
 def hint(data, position, output) -> str:
-    from autograder import compare
-
-    count = data["checkpoints"][position][COUNT]
-    if _passive.matches(output, simulate(data, count, "reached"), compare.tolerance_of(data)):
-        return HINT
-    return ""
+    return _passive.known_mistake(data, position, output, COUNT, simulate, HINTS)
 
 
 KIND = _passive.Passive(COUNT, work, hint)
