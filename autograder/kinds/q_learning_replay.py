@@ -195,6 +195,11 @@ MISTAKES = {
     "(1 - alpha) weighs the old value, alpha the sample",
     "old_new_swapped": "your Q-values match an update with the old value and the sample "
     "swapped: Q += alpha * (sample - Q), not alpha * (Q - sample)",
+    "no_old": "your Q-values match an update whose old value is always 0 (is getQValue "
+    "called with (state, action), in that order?): the new value is "
+    "(1 - alpha) * Q(state, action) + alpha * sample",
+    "reached": "your Q-values match an update that changes Q(nextState, action): update "
+    "the pair (state, action) the agent acted from",
 }
 
 
@@ -229,7 +234,7 @@ def simulate(data: dict, variant: str) -> dict:
             sample = reward + (1.0 if variant == "no_discount" else gamma) * future
             if variant == "no_future":
                 sample = reward
-            old = q.get((state, action), 0.0)
+            old = 0.0 if variant == "no_old" else q.get((state, action), 0.0)
             if variant == "swapped":
                 new = alpha * old + (1 - alpha) * sample
             elif variant == "old_new_swapped":
@@ -238,7 +243,7 @@ def simulate(data: dict, variant: str) -> dict:
                 new = (1 - alpha) * old + alpha * reward + gamma * future
             else:
                 new = (1 - alpha) * old + alpha * sample
-            q[(state, action)] = new
+            q[(next_state, action) if variant == "reached" else (state, action)] = new
         done = after
         tables[after] = dict(q)
     return tables
@@ -279,6 +284,8 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
 
     if agrees("right"):
         return ""  # right where they are numbers: no known mistake explains the failure
+    if all(value == 0.0 for _, actual in readings for value in actual.values()):
+        return ""  # nothing learnt: a mistake that learns nothing here is no explanation
     matches = [hint for variant, hint in known.items() if agrees(variant)]
     prefix = f"your {'weights' if what == 'weights' else 'Q-values'} match "
     if len(matches) > 1:
