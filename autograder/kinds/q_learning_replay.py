@@ -198,6 +198,8 @@ MISTAKES = {
     "no_old": "your Q-values match an update whose old value is always 0 (is getQValue "
     "called with (state, action), in that order?): the new value is "
     "(1 - alpha) * Q(state, action) + alpha * sample",
+    "value_from_zero": "your Q-values match an update whose V(nextState) is never below "
+    "0: in computeValueFromQValues, start the max from the first Q-value, not from 0",
     "reached": "your Q-values match an update that changes Q(nextState, action): update "
     "the pair (state, action) the agent acted from",
 }
@@ -231,6 +233,8 @@ def simulate(data: dict, variant: str) -> dict:
                 variant == "terminal_counted" and not mdp.getPossibleActions(next_state)
             ):
                 future = value(state)
+            elif variant == "value_from_zero":
+                future = max(future, 0.0)
             sample = reward + (1.0 if variant == "no_discount" else gamma) * future
             if variant == "no_future":
                 sample = reward
