@@ -96,6 +96,15 @@ def test_analysis_with_random_ties_gets_full_marks_on_every_run(base):
         assert result.score == result.max_score, seed
 
 
+def test_a_q_learner_drawing_from_numpy_gets_full_marks_on_every_run(base):
+    # The worker seeds Python's random, not numpy's: exploration, random actions and
+    # ties drawn from numpy differ from run to run (23 seeds measured without a loss).
+    folder = validity.folder("q_correct", "numpy_draws", base)
+    for seed in range(1, 4):
+        results = validity.grade(folder, ["q7", "q14"], seed)
+        assert all(r.score == r.max_score for r in results.values()), seed
+
+
 def test_every_question_is_graded_by_some_wrong_variant():
     tables = [validity.expectations(family)[1] for family in WRONG]
     caught = {qid for table in tables for wanted in table.values() for qid in wanted}

@@ -18,6 +18,8 @@ import os
 import random
 import shutil
 
+import numpy
+
 from autograder import discovery, grading, kinds
 from autograder.paths import TEST_DIR
 
@@ -91,9 +93,11 @@ def question(qid: str) -> discovery.Question:
 def grade(agent_dir: str, questions, seed: int = 0, hide_expected: bool = False) -> dict:
     """``{question id: QuestionResult}`` for ``agent_dir``, every question graded on its
     own (no question is skipped because one it builds on lost points). ``seed`` seeds
-    the global ``random`` first, as a fresh worker's differs from run to run;
+    the global ``random`` and numpy's generator first, as a fresh worker's differ from
+    run to run;
     ``hide_expected`` grades as hidden tests are graded."""
     random.seed(seed)
+    numpy.random.seed(seed)  # the worker seeds only random: an agent may draw from numpy
     session = LocalSession(agent_dir, hide_expected)
     return {qid: grading.grade_question(question(qid), session) for qid in questions}
 
