@@ -93,6 +93,7 @@ def test_verify_passes_on_the_stored_test_cases(cli):
     result = cli("verify", module="autograder", timeout=600)  # runs the write-ups' commands
     assert result.returncode == 0, result.stderr
     assert "verified" in result.stdout
+    assert "q6: its tests tell 11 of the 11 known mistakes its hints name" in result.stdout
 
 
 def test_verify_names_the_file_and_field_of_a_wrong_expectation(cli, tmp_path):

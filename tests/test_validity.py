@@ -223,3 +223,23 @@ def test_no_hint_names_a_mistake_in_the_right_answer(base):
                     assert hint == "", (qid, test.id, position, hint)
                     checked += 1
     assert checked > 50
+
+
+def test_every_known_mistake_is_told_apart_by_its_questions_tests():
+    """What ``verify`` reports: a mistake no test of a question tells from the right
+    answer would score full marks there, and never get its hint."""
+    from autograder.instructor import verify
+
+    missed = {
+        (qid, name)
+        for qids in HINTED.values()
+        for qid in qids
+        for name, caught in verify.mistakes_caught(validity.question(qid)).items()
+        if not caught
+    }
+    # The crawler has no terminal state, and no value of its replay falls below 0.
+    assert missed == {("q9", "terminal_counted"), ("q9", "value_from_zero")}
+    assert verify.mistakes_report([validity.question("q9")])[1:] == [
+        "  not told apart: terminal_counted",
+        "  not told apart: value_from_zero",
+    ]

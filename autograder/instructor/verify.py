@@ -2,9 +2,11 @@
 
 Every test file is checked against its schema (by discovery, whatever the manifest says)
 and its expectations are derived again from the reference; the first difference is
-reported with the file and the field (exit 2). Then every question's write-up
-(``README.md``) is checked: it exists, its headline and stated points agree with
-``question.json``, and every command it shows runs
+reported with the file and the field (exit 2). For the kinds whose hints name known
+mistakes, it reports per question which of them its tests tell from the right answer (a
+report, not a failure: a mistake no test tells apart scores full marks and is never
+hinted at). Then every question's write-up (``README.md``) is checked: it exists, its
+headline and stated points agree with ``question.json``, and every command it shows runs
 (:func:`autograder.instructor.assignment.check`). When all agree, the files are recorded
 in the test folder's manifest (``validated.json``), so that grading does not validate them
 again (:mod:`autograder.manifest`).
@@ -44,12 +46,40 @@ def run(args) -> int:
     finally:
         runner.close()
     print(f"verified {count} test files in {len(questions)} questions against the reference")
+    for line in mistakes_report(questions):
+        print(line)
     commands = assignment.check(args.test_dir, questions, args.reference_dir)
     print(f"checked the {len(questions)} write-ups; the {commands} commands they show run")
     files = [os.path.join(q.path, "question.json") for q in questions if q.path is not None]
     files += [test.path for question in questions for test in question.tests]
     manifest.record(args.test_dir, files)
     return 0
+
+
+def mistakes_caught(question) -> dict:
+    """``{mistake: caught}`` over the tests of ``question``: caught by one of them."""
+    found: dict = {}
+    for test in question.tests:
+        for name, caught in kinds.get(test.kind).mistakes_caught(test.data).items():
+            found[name] = found.get(name, False) or caught
+    return found
+
+
+def mistakes_report(questions) -> list[str]:
+    """A line per question whose kinds name known mistakes, and one per mistake its
+    tests cannot tell from the right answer."""
+    lines = []
+    for question in questions:
+        found = mistakes_caught(question)
+        if not found:
+            continue
+        missed = [name for name, caught in found.items() if not caught]
+        lines.append(
+            f"{question.id}: its tests tell {len(found) - len(missed)} of the {len(found)} "
+            f"known mistakes its hints name from the right answer"
+        )
+        lines += [f"  not told apart: {name}" for name in missed]
+    return lines
 
 
 def verify_test(test, runner: ReferenceRunner) -> None:

@@ -72,6 +72,10 @@ class TestKind(Protocol):
     def exception_hint(self, error: dict) -> str:
         """A hint for the agent's error (``error["message"]``), or "". Default: ""."""
 
+    def mistakes_caught(self, data: dict) -> dict:
+        """``{mistake: caught}``: the known mistakes the kind's hints name, and whether
+        this test tells each from the right answer (for ``verify``). Default: {}."""
+
 
 @dataclass(frozen=True)
 class Entry:
@@ -170,3 +174,6 @@ class _Defaults:
 
     def exception_hint(self, error: dict) -> str:
         return ""
+
+    def mistakes_caught(self, data: dict) -> dict:
+        return {}

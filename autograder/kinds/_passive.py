@@ -33,12 +33,14 @@ class Passive:
     """A passive-learning kind: ``count_name`` is ``after_episodes`` (checkpoints count
     episodes) or ``after`` (they count transitions); ``work`` is the module's own;
     ``hint(data, position, output)`` names a known mistake or returns ""; ``extra`` are
-    the expectations a checkpoint stores, in file order."""
+    the expectations a checkpoint stores, in file order; ``caught(data)`` says which
+    known mistakes the test tells from the right answer (``{mistake: caught}``)."""
 
     answer_schema = staticmethod(answer_schema)
 
-    def __init__(self, count_name: str, work, hint=None, extra=("values",)):
+    def __init__(self, count_name: str, work, hint=None, extra=("values",), caught=None):
         self.count_name = count_name
+        self.caught = caught
         self.work = work
         self.hint = hint
         self.extra = extra
@@ -61,6 +63,9 @@ class Passive:
 
     def generate(self, data: dict, run) -> dict:
         return generate(data, run, self.count_name, self.extra)
+
+    def mistakes_caught(self, data: dict) -> dict:
+        return self.caught(data) if self.caught else {}
 
 
 def check(data: dict, where: str, count_name: str) -> None:
@@ -168,6 +173,25 @@ def known_mistake(data, position, output, count_name, simulate, hints) -> str:
         if matches(output, simulate(data, count, variant), tolerance)
     ]
     return "; or ".join(found)
+
+
+def values_caught(data, count_name, simulate, hints) -> dict:
+    """``{mistake: caught}``: a known mistake (a key of ``hints``) is caught when at some
+    checkpoint a value the test stores differs, beyond the tolerance, between its
+    simulation and the right one."""
+    tolerance = compare.tolerance_of(data)
+    found = dict.fromkeys(hints, False)
+    for checkpoint in data["checkpoints"]:
+        count = checkpoint[count_name]
+        keys = [decode_state(entry["state"]) for entry in checkpoint.get("values", [])]
+        right = simulate(data, count)
+        for variant in hints:
+            wrong = simulate(data, count, variant)
+            found[variant] = found[variant] or any(
+                not compare.close(wrong.get(key, 0.0), right.get(key, 0.0), tolerance)
+                for key in keys
+            )
+    return found
 
 
 def matches(output: dict, simulated_values: dict, tolerance) -> bool:

@@ -60,4 +60,8 @@ def hint(data, position, output) -> str:
     return _passive.known_mistake(data, position, output, COUNT, simulate, HINTS)
 
 
-KIND = _passive.Passive(COUNT, work, hint)
+def caught(data) -> dict:
+    return _passive.values_caught(data, COUNT, simulate, HINTS)
+
+
+KIND = _passive.Passive(COUNT, work, hint, caught=caught)

@@ -142,4 +142,26 @@ def hint(data, position, output) -> str:
     return ""
 
 
-KIND = _passive.Passive(COUNT, work, hint, extra=("model", "values"))
+def caught(data) -> dict:
+    """``{mistake: caught}``: a T^ (R^) mistake is caught when at some checkpoint a
+    probability (reward) the test stores differs, beyond the tolerance, from the right."""
+    tolerance = compare.tolerance_of(data)
+    mistakes: dict[str, tuple] = {"state": (simulate, "pair"), "all": (simulate, "pair")}
+    mistakes.update({"pair": (simulate_rewards, "outcome"), "last": (simulate_rewards, "outcome")})
+    found = dict.fromkeys(HINTS, False)
+    for checkpoint in data["checkpoints"]:
+        count = checkpoint[COUNT]
+        keys = [
+            (decode_state(e["state"]), e["action"], decode_state(e["next"]))
+            for e in checkpoint.get("model", [])
+        ]
+        for name, (simulation, right_name) in mistakes.items():
+            right, wrong = simulation(data, count, right_name), simulation(data, count, name)
+            found[name] = found[name] or any(
+                not compare.close(wrong.get(key, 0.0), right.get(key, 0.0), tolerance)
+                for key in keys
+            )
+    return found
+
+
+KIND = _passive.Passive(COUNT, work, hint, extra=("model", "values"), caught=caught)

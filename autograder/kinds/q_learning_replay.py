@@ -350,6 +350,38 @@ def simulate_weights(data: dict, variant: str) -> dict:
     return tables
 
 
+def mistakes_caught(data: dict) -> dict:
+    """``{mistake: caught}`` for the known mistakes of the test's agent: caught when at some
+    checkpoint a Q-value (or weight) the test stores differs, beyond the tolerance,
+    between the mistake's simulation and the right one."""
+    if data["agent"]["class"] == "ApproximateQAgent":
+        known, simulation, field = WEIGHT_MISTAKES, simulate_weights, "weights"
+    elif data["agent"]["class"] == "QLearningAgent":
+        known, simulation, field = MISTAKES, simulate, "qvalues"
+    else:
+        return {}
+    tolerance = compare.tolerance_of(data)
+    stored = {
+        checkpoint["after"]: [
+            decode_state(entry["feature"])
+            if field == "weights"
+            else (decode_state(entry["state"]), entry["action"])
+            for entry in checkpoint.get(field, [])
+        ]
+        for checkpoint in data["checkpoints"]
+    }
+    right = simulation(data, "right")
+
+    def caught(tables):
+        return any(
+            not compare.close(tables[after].get(key, 0.0), right[after].get(key, 0.0), tolerance)
+            for after, keys in stored.items()
+            for key in keys
+        )
+
+    return {name: caught(simulation(data, name)) for name in known}
+
+
 def from_spec(spec: dict) -> dict:
     """A test's inputs from a generator spec: ``record`` explores the gridworld
     (``{"seed": S, "steps": N}``) unless ``transitions`` are given; checkpoints may be
