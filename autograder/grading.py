@@ -96,6 +96,7 @@ class Session:
     def __init__(self, options: Options, budget: RunBudget | None = None, on_progress=None):
         self.options = options
         self.worker = Worker(options.agent_dir, options.limits)
+        schema.prepare()  # while the worker starts
         self.current: TestCase | None = None
         self.output = ""  # what agent code printed during the current test
         self.budget = budget

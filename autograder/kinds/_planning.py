@@ -17,17 +17,30 @@ TIE = 1e-9  # Q-values this close (absolute, or relative to their size) are tied
 
 
 def value_iteration(mdp, discount: float, iterations: int) -> dict:
-    """Batch value iteration: ``iterations`` rounds from V = 0."""
-    states = mdp.getStates()
-    values = {state: 0.0 for state in states}
+    """Batch value iteration: ``iterations`` rounds from V = 0. The MDP's transitions and
+    rewards are read once; each Q-value adds the same terms in the same order as
+    :func:`q_value`, and the best is kept as ``max`` keeps it, so the values are the same
+    to the last bit."""
+    model = []
+    for state in mdp.getStates():
+        actions = []
+        for action in mdp.getPossibleActions(state):
+            outcomes = mdp.getTransitionStatesAndProbs(state, action)
+            actions.append([(p, mdp.getReward(state, action, t), t) for t, p in outcomes])
+        model.append((state, actions))
+    values = {state: 0.0 for state, _ in model}
     for _ in range(iterations):
-        values = {
-            state: max(
-                (q_value(mdp, values, state, a, discount) for a in mdp.getPossibleActions(state)),
-                default=0.0,
-            )
-            for state in states
-        }
+        fresh = {}
+        for state, actions in model:
+            best = None
+            for outcomes in actions:
+                q = 0
+                for p, reward, target in outcomes:
+                    q += p * (reward + discount * values[target])
+                if best is None or q > best:
+                    best = q
+            fresh[state] = 0.0 if best is None else best
+        values = fresh
     return values
 
 
