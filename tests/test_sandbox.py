@@ -121,21 +121,31 @@ def test_the_reference_gets_full_marks_from_a_folder_only_root_can_enter():
 @pytest.mark.skipif(not IS_ROOT, reason="only a grader running as root gives up root")
 def test_agent_code_may_import_any_module_after_the_worker_gives_up_root(tmp_path):
     """Modules nobody imported before the worker became another user still load (from a
-    Python under /root, here) and the framework is reached from its copy."""
+    Python under /root, here) and the framework is reached from its copy. A worker loads
+    neither numpy nor the physics before something asks for them (the crawler of q9
+    imports pymunk after the switch)."""
     folder = tmp_path / "agent"
     shutil.copytree(os.path.join(ROOT, "tests", "fixtures", "classic_solution"), folder)
     path = folder / "valueIterationAgents.py"
-    imports = "import decimal, fractions, xml.dom.minidom, sqlite3, csv\n"
+    imports = (
+        "import sys as _sys\n"
+        "print('HEAVY', sorted(m for m in ('numpy', 'pymunk') if m in _sys.modules))\n"
+        "import decimal, fractions, xml.dom.minidom, sqlite3, csv, numpy\n"
+    )
     path.write_text(imports + path.read_text(encoding="utf-8"), encoding="utf-8")
     result = subprocess.run(
         [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir", str(folder)]
-        + ["-q", "q1", "--json", "-", "--no-pictures"],
+        + ["-q", "q1,q9", "--json", "-", "--no-pictures"]
+        + ["--gradescope", str(tmp_path / "results.json")],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert result.returncode == 0, result.stdout[-3000:]
-    assert json.loads(result.stdout)["score"] == 6
+    report = json.loads(result.stdout)
+    assert report["score"] == 9
+    outputs = json.loads((tmp_path / "results.json").read_text(encoding="utf-8"))["tests"]
+    assert "HEAVY []" in outputs[0]["output"]
 
 
 @given(st.text(alphabet=st.characters(codec=None, exclude_categories=())))

@@ -19,8 +19,11 @@ from autograder.errors import StudentError
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import OUTPUT_CHARS
 
-# Modules a worker imports before it gives up its privileges (as root), so that agent
-# code can use them even when the interpreter lives in a folder other users cannot read.
+# Modules a root worker imports before it gives up its privileges where it cannot reach
+# the interpreter's folders through descriptors afterwards (anywhere but Linux), so that
+# agent code can use them even when the interpreter lives in a folder other users cannot
+# read. On Linux nothing is preloaded: numpy is imported when agent code asks for it,
+# pymunk when a crawler is built, each kind when a request first names it.
 PRELOAD = (
     "autograder.kinds._common",
     "autograder.kinds._passive",
@@ -197,20 +200,22 @@ def _give_up_root(user) -> None:
     under /root, a virtual environment in a project folder only root may enter): each
     folder on ``sys.path`` is opened now, as root, and reached afterwards through its
     descriptor (``/proc/self/fd/N``, Linux), which skips the folders above it. The
-    framework itself comes from a copy the grader made for this worker. Modules agent
-    code commonly uses are imported first, so that they work where descriptors do not."""
-    import importlib
-
-    from autograder import kinds
+    framework itself comes from a copy the grader made for this worker. Where there are
+    no such descriptors, modules agent code commonly uses are imported first."""
     from environments import classic
 
-    _reach_through_descriptors()
+    reached = _reach_through_descriptors()
     classic.install()
-    for module in PRELOAD + kinds.module_names():
-        try:
-            importlib.import_module(module)
-        except ImportError:
-            pass
+    if not reached:
+        import importlib
+
+        from autograder import kinds
+
+        for module in PRELOAD + kinds.module_names():
+            try:
+                importlib.import_module(module)
+            except ImportError:
+                pass
     uid, gid = user
     parent = os.getppid()
     os.setgroups([])
@@ -220,11 +225,12 @@ def _give_up_root(user) -> None:
         os._exit(1)  # the grader ended before the signal was asked for
 
 
-def _reach_through_descriptors() -> None:
+def _reach_through_descriptors() -> bool:
     """Linux: replace every folder on ``sys.path`` (and in the ``__path__`` of packages
-    already imported) by ``/proc/self/fd/N`` of a descriptor opened now."""
+    already imported) by ``/proc/self/fd/N`` of a descriptor opened now. False where
+    that cannot be done."""
     if not os.path.isdir("/proc/self/fd"):
-        return
+        return False
     import importlib
 
     mapped: dict[str, str] = {}
@@ -238,7 +244,7 @@ def _reach_through_descriptors() -> None:
             continue
         mapped[folder] = f"/proc/self/fd/{fd}"
     if not mapped:
-        return
+        return False
 
     def moved(path: str) -> str:
         for folder, reach in mapped.items():
@@ -253,6 +259,7 @@ def _reach_through_descriptors() -> None:
             search[:] = [moved(path) for path in search]
     sys.path_importer_cache.clear()
     importlib.invalidate_caches()
+    return True
 
 
 def _self_check() -> str:
@@ -278,11 +285,17 @@ def _self_check() -> str:
             importlib.import_module(module)
         except Exception as error:  # any failure to load is the grader's
             problems.append(f"import {module}: {type(error).__name__}: {error}")
-    for kind in kinds.KINDS:
+    import importlib.util
+
+    # Found, not imported: each kind is imported when a request first names it.
+    for module in kinds.module_names():
         try:
-            kinds.get(kind)
-        except Exception as error:
-            problems.append(f"the kind {kind}: {type(error).__name__}: {error}")
+            found = importlib.util.find_spec(module) is not None
+        except Exception as error:  # any failure to look is the grader's
+            problems.append(f"find {module}: {type(error).__name__}: {error}")
+            continue
+        if not found:
+            problems.append(f"find {module}: not reachable")
     return "; ".join(problems)
 
 
