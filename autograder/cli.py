@@ -351,12 +351,24 @@ def _selected(args) -> list[str] | None:
 
 
 def _grade(args, started: float | None = None) -> int:
-    from autograder import discovery, grading, report
-
     student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
     student_dir = find_agent_folder(student_dir)
+    from autograder.sandbox.grader import Worker
+
+    limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
+    worker = Worker(student_dir, limits)
+    try:
+        worker.start()  # it boots while the grader reads the test files
+        return _grade_with(worker, limits, args, student_dir, started)
+    finally:
+        worker.close()  # grading closed it already, unless grading never began
+
+
+def _grade_with(worker, limits: Limits, args, student_dir: str, started: float | None) -> int:
+    from autograder import discovery, grading, report
+
     course = None
     if args.test:
         questions = [discovery.single_test(args.test, args.test_dir or TEST_DIR)]
@@ -390,7 +402,6 @@ def _grade(args, started: float | None = None) -> int:
     )
     text.write(f"Grading {shown(student_dir)}")
     text.write()
-    limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
     options = grading.Options(
         agent_dir=student_dir,
         timeout_s=args.timeout,
@@ -401,7 +412,7 @@ def _grade(args, started: float | None = None) -> int:
         started=started,
         notes=notes,
     )
-    result = grading.grade(questions, options, observer=text)
+    result = grading.grade(questions, options, observer=text, worker=worker)
     result.course = course
     text.total(result)
     if args.json:

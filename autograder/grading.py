@@ -93,9 +93,15 @@ class Session:
     It keeps the clocks: each test's limit (shortened once a test of the same question
     ran out of time) and the whole run's budget, which no test may outlast."""
 
-    def __init__(self, options: Options, budget: RunBudget | None = None, on_progress=None):
+    def __init__(
+        self,
+        options: Options,
+        budget: RunBudget | None = None,
+        on_progress=None,
+        worker: Worker | None = None,
+    ):
         self.options = options
-        self.worker = Worker(options.agent_dir, options.limits)
+        self.worker = worker or Worker(options.agent_dir, options.limits)
         schema.prepare()  # while the worker starts
         self.current: TestCase | None = None
         self.output = ""  # what agent code printed during the current test
@@ -414,18 +420,25 @@ def _score(question: Question, results: list[TestResult]) -> float:
     return round(sum(result.score for result in results), 9)
 
 
-def grade(questions: list[Question], options: Options, on_question=None, observer=None) -> Report:
+def grade(
+    questions: list[Question],
+    options: Options,
+    on_question=None,
+    observer=None,
+    worker: Worker | None = None,
+) -> Report:
     """Grade questions in order; ``on_question(result)`` is called as each question ends.
     An ``observer`` (a :class:`autograder.report.TextReport`, say) hears of everything
     as it happens, through whichever of these methods it has: ``begin_question(question,
     note)``, ``test(question, result)`` as each test ends, ``end_question(result)``, and
     ``progress(test, progress, elapsed_s)`` while a test runs (``progress``: what the
-    worker last reported, checked, or None)."""
+    worker last reported, checked, or None). ``worker``: a :class:`Worker` already started
+    (:meth:`Worker.start`), which the run closes."""
     started = time.perf_counter()
     budget = None
     if options.total_timeout_s is not None:
         budget = RunBudget(options.total_timeout_s, options.started)
-    session = Session(options, budget, getattr(observer, "progress", None))
+    session = Session(options, budget, getattr(observer, "progress", None), worker)
     try:
         results = _grade_all(questions, session, on_question, observer)
         note = session.worker.note()

@@ -175,3 +175,17 @@ def test_answers_are_bounded_before_anything_reads_them():
     )
     assert answer["output"].startswith("o" * 1100) and len(answer["output"]) < 1200
     assert answer["result"] == {"k\ufffd": ["v" * 10_000 + "... (10000 more characters dropped)"]}
+
+
+def test_a_worker_started_early_reads_its_hello_before_the_first_answer():
+    """The grader starts its worker before it reads the test files; the first request
+    then finds the worker's hello first, as if that request had started it."""
+    from autograder.sandbox.grader import Worker
+
+    with Worker(os.path.join(ROOT, "reference")) as worker:
+        worker.start()
+        worker.start()  # a running worker is not started again
+        first = worker.process
+        response = worker.call({"kind": "no_such_kind", "payload": {}}, timeout=60)
+        assert worker.process is first and worker.enforced is not None
+    assert response["error"]["class"] == "framework"

@@ -275,9 +275,18 @@ class Worker:
             self._end_of_test(response)
             return response
 
+    def start(self) -> None:
+        """Start a worker process now, if none runs, without waiting for it: it boots
+        while the grader does other work (reads the test files); the first request
+        waits for its hello (:meth:`ready`)."""
+        if self.process is None or self.process.poll() is not None:
+            self._start()
+
     def ready(self, start_timeout: float = START_TIMEOUT_S) -> dict | None:
         """Start a worker if none runs and wait for its hello: None when it is ready,
         else the error response that says why not."""
+        if self.process is not None and self.enforced is None:
+            return self._await_hello(start_timeout)  # started early: no hello read yet
         if self.process is not None and self.process.poll() is None:
             return None
         self._start()
