@@ -2,7 +2,9 @@
 
     python bench/speed.py [--repeat N] [--batch COUNT] [--against REV] [--results]
 
-Each row runs our ``autograder.py`` (or ``batch``) ``--repeat`` times (median). With
+Each row runs our ``autograder.py`` (or ``batch``) ``--repeat`` times (median of the wall
+time; the CPU time of the grader and its worker follows, the steadier figure on a shared
+machine). With
 ``--against REV`` the same commands run, interleaved, from a copy of the project at git
 revision REV (``git archive``, with this interpreter), and a column gives the ratio; with
 ``--results`` both sides grade a set of submissions (the reference, the stubs, the
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import statistics
 import subprocess
@@ -38,10 +41,22 @@ ROWS = [
 BATCH_GOAL = 150.0  # submissions per minute, -j 2
 
 
+CPU = {}  # the last run's CPU time (user + system, with its worker), by command
+
+
+def _children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def run(command, cwd, env=None) -> float:
+    """Wall time of ``command``; its CPU time (and its children's) goes to ``CPU``, a
+    figure a loaded machine stretches far less than the wall time."""
+    cpu = _children_cpu()
     started = time.perf_counter()
-    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, env=env)
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True, env=env, check=False)
     elapsed = time.perf_counter() - started
+    CPU[tuple(command)] = _children_cpu() - cpu
     if done.returncode not in (0, 1):
         raise SystemExit(f"{' '.join(command)} (in {cwd}) failed:\n{done.stderr[-2000:]}")
     return elapsed
@@ -165,12 +180,16 @@ def main() -> int:
         header += f" {args.against[:12]:>12} {'ratio':>6}" if baseline else ""
         header += f" {'classic':>8}" if classic else ""
         print(header + f" {'goal':>8}  met")
+        cpu_rows = []
         for index, (name, arguments, goal) in enumerate(ROWS):
             times = {label: [] for label, _ in sides}
+            cpu = {label: [] for label, _ in sides}
             classic_times = []
             for _ in range(args.repeat):
                 for label, root in sides:
-                    times[label].append(run(grade_command(root, arguments), root))
+                    command = grade_command(root, arguments)
+                    times[label].append(run(command, root))
+                    cpu[label].append(CPU[tuple(command)])
                 if classic and index == 0:
                     classic_times.append(classic_seconds(classic))
             now = statistics.median(times["now"])
@@ -181,6 +200,14 @@ def main() -> int:
             if classic:
                 line += f" {statistics.median(classic_times):7.3f}s" if classic_times else " " * 9
             print(line + f" {goal:7.2f}s  {'yes' if now <= goal else 'no'}", flush=True)
+            cpu_rows.append((name, {label: statistics.median(cpu[label]) for label in cpu}))
+        print("CPU time (user + system, grader and worker), medians:")
+        for name, cpu in cpu_rows:
+            line = f"  {name:<42} {cpu['now']:7.3f}s"
+            if baseline:
+                before = cpu[args.against]
+                line += f" {before:11.3f}s {before / cpu['now']:5.2f}x"
+            print(line)
         if args.batch:
             line = f"{f'batch of {args.batch}, every question, -j 2':<44}"
             now = batch_rate(ROOT, args.batch, scratch)
