@@ -82,6 +82,15 @@ def classic_seconds(folder: str) -> float:
     return total
 
 
+def compiled(root: str) -> str:
+    """``root`` with the bytecode of every module written, so that neither side compiles
+    at every run where PYTHONDONTWRITEBYTECODE is set (a fresh copy has no cache)."""
+    for folder in ("autograder", "environments"):
+        command = [sys.executable, "-m", "compileall", "-q", os.path.join(root, folder)]
+        subprocess.run(command, check=True, env=dict(os.environ, PYTHONDONTWRITEBYTECODE=""))
+    return root
+
+
 def export(revision: str, scratch: str) -> str:
     target = os.path.join(scratch, "baseline")
     os.makedirs(target)
@@ -89,7 +98,7 @@ def export(revision: str, scratch: str) -> str:
         ["git", "archive", revision], cwd=ROOT, capture_output=True, check=True
     ).stdout
     subprocess.run(["tar", "-x", "-C", target], input=archive, check=True)
-    return target
+    return compiled(target)
 
 
 def submissions(scratch: str) -> dict[str, str]:
@@ -169,6 +178,7 @@ def main() -> int:
     args = parser.parse_args()
     classic = os.environ.get("CS188_CLASSIC")
     with tempfile.TemporaryDirectory() as scratch:
+        compiled(ROOT)
         baseline = export(args.against, scratch) if args.against else None
         sides = [("now", ROOT)] + ([(args.against, baseline)] if baseline else [])
         bare = statistics.median(
