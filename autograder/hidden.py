@@ -64,6 +64,9 @@ def variant_spec(test: TestCase, rng: random.Random) -> dict | None:
     """New inputs for a test of the same kind, or None when the kind keeps its own."""
     data = copy.deepcopy(kinds.get(test.kind).skeleton(test.data))
     kind = test.kind
+    own = getattr(kinds.get(kind), "hidden_variant", None)  # a kind that draws its own
+    if own is not None:
+        return own(data, rng)
     if kind in GRID_KINDS:
         data["environment"] = _environment(rng)
         data["agent"]["discount"] = rng.choice([0.5, 0.8, 0.9, 0.95])

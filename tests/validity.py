@@ -27,7 +27,7 @@ from .fixtures.variants import REFERENCE, family, variant
 QUESTIONS_OF = {
     "valueIterationAgents.py": ("q1", "q2", "q3", "q4", "q5", "q11"),
     "analysis.py": ("q2", "q3", "q8"),
-    "qlearningAgents.py": ("q6", "q7", "q8", "q9", "q10", "q14"),
+    "qlearningAgents.py": ("q6", "q7", "q8", "q9", "q10", "q14", "q15", "q16"),
     "passiveAgents.py": ("q11", "q12", "q13", "q14"),
 }
 

@@ -94,6 +94,8 @@ REGISTRY: tuple[Entry, ...] = (
     Entry("td_learning", "td_learning", "TD value learning from episodes"),
     Entry("crawler_replay", "q_learning_replay", "Q-learning on recorded crawler moves"),
     Entry("crawler_live", "crawler_live", "Q-learning on the simulated crawler"),
+    Entry("pacman_live", "pacman_live", "Pac-Man: train, then test games replayed and won"),
+    Entry("pacman_replay", "pacman_replay", "Pac-Man: approximate Q-learning replayed"),
 )
 
 KINDS: tuple[str, ...] = tuple(entry.name for entry in REGISTRY)

@@ -82,6 +82,7 @@ CLASS_MODULES = {
     "PrioritizedSweepingValueIterationAgent": "valueIterationAgents",
     "QLearningAgent": "qlearningAgents",
     "ApproximateQAgent": "qlearningAgents",
+    "PacmanQAgent": "qlearningAgents",
     "ExplorationQAgent": "passiveAgents",
     "ModelBasedLearner": "passiveAgents",
     "DirectEvaluationAgent": "passiveAgents",

@@ -153,3 +153,76 @@ def replay_test_games(
             {"score": state._score, "win": state.isWin(), "moves": moves, "stopped": not ended}
         )
     return results
+
+
+class _Observer:
+    """Wraps a Pac-Man agent and writes down the transitions a learning agent would see:
+    ``(state, action, nextState, reward)`` between Pac-Man's turns, and the last one into
+    the state that ends the game."""
+
+    def __init__(self, agent, transitions):
+        self.agent = agent
+        self.transitions = transitions
+        self.last = None
+
+    def registerInitialState(self, state):
+        self.last = None
+
+    def observationFunction(self, state):
+        self._close(state)
+        return state
+
+    def getAction(self, state):
+        action = self.agent.getAction(state)
+        self.last = (state, action)
+        return action
+
+    def final(self, state):
+        self._close(state)
+
+    def _close(self, state):
+        if self.last is not None:
+            before, action = self.last
+            reward = state._score - before._score
+            self.transitions.append((before, action, state, reward))
+            self.last = None
+
+
+def record_transitions(
+    board,
+    games: int,
+    seed,
+    pacman: str = "RandomAgent",
+    ghost: str = "RandomGhost",
+    num_ghosts: int = 4,
+    limit: int = 400,
+) -> list:
+    """Transitions ``(state, action, nextState, reward)`` of ``games`` games played by a
+    built-in Pac-Man agent (``RandomAgent``, ``GreedyAgent``, ``LeftTurnAgent``) against
+    ghosts, everything drawing from ``random.Random(seed)``; at most ``limit`` of them
+    (the last game is cut short there). Python's global generator is left as it was."""
+    from environments.pacman import agents
+
+    saved = random.getstate()
+    random.seed(seed)
+    transitions = []
+    try:
+        observer = _Observer(agents.PACMAN_AGENTS[pacman](), transitions)
+        team = make_ghosts(ghost, num_ghosts)
+        for number in range(1, games + 1):
+            try:
+                play.play_game(
+                    board,
+                    observer,
+                    team,
+                    number=number,
+                    move_limit=limit - len(transitions),
+                    limit_error=TooLong,
+                )
+            except TooLong:
+                break
+            if len(transitions) >= limit:
+                break
+    finally:
+        random.setstate(saved)
+    return transitions[:limit]

@@ -54,7 +54,10 @@ class AgentError(Exception):
 
 
 def _describe(value) -> str:
-    text = repr(value)
+    try:
+        text = repr(value)
+    except Exception:  # agent code's object with a broken __repr__
+        text = f"<a {type(value).__name__}>"
     return text if len(text) <= 80 else text[:77] + "..."
 
 
