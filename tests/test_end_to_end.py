@@ -38,7 +38,8 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
-            if question["id"] in ("q2", "q3", "q8", "q9", "q11", "q14"):  # built on q1 or q6
+            if question["id"] in ("q2", "q3", "q8", "q9", "q11", "q14", "q15", "q16"):
+                # built on q1, q6 or q10
                 assert test["message"].startswith("skipped: it builds on q")
                 continue
             file = MODULE_OF.get(question["id"], "qlearningAgents") + ".py"

@@ -439,7 +439,7 @@ WAYS = {
 def test_forged_answers_from_the_stubs_score_zero(tmp_path, forgery, how):
     code = FORGERIES[forgery] + (WAYS[how] if how else "")
     scores, data, result = graded_everywhere(patched(tmp_path, "student", code), tmp_path)
-    assert len(scores) == 14 and set(scores.values()) == {0}, scores
+    assert len(scores) == 16 and set(scores.values()) == {0}, scores
     assert result.returncode == 1
 
 
@@ -465,6 +465,8 @@ TRUNCATE = (
     "                            for s, t in answer['counts']]  # never explores\n"
     "    if kind == 'crawler_live':\n"
     "        answer['actions'] = answer['actions'][:10]  # a claim of fewer steps\n"
+    "    if kind == 'pacman_live':\n"
+    "        answer['games'] = [g + '1' for g in answer['games']]  # a move after each end\n"
     "    return answer\n"
     "_kinds.run_work = _forge\n"
 )
@@ -478,10 +480,13 @@ def test_the_reference_with_forged_answers_scores_what_they_deserve(tmp_path):
     assert scores.pop("q9") == 1  # the replay passes, the live tests lack actions
     full = {"q1": 6, "q2": 1, "q3": 5, "q4": 6, "q6": 6, "q8": 1, "q10": 3}
     full.update({"q11": 2, "q12": 2, "q13": 3, "q14": 3})
+    assert scores.pop("q15") == 0  # every test game has a move after its end
+    assert scores.pop("q16") == 2  # the replays pass, the live test does not
     assert scores == full
     messages = [t["message"] for q in data["questions"] for t in q["tests"] if not t["passed"]]
     assert any("lacks checkpoint" in m for m in messages)
     assert any("lists 10 greedy actions where the evaluation takes 100" in m for m in messages)
+    assert any("moves are left after the game ended" in m for m in messages)
 
 
 # -- issue 21: the second round -----------------------------------------------------------

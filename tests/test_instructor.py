@@ -16,7 +16,7 @@ def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
     result = cli("generate", "--all", "--test-dir", tmp_path, module="autograder")
     assert result.returncode == 0, result.stderr
     questions = sorted(n[:-5] for n in os.listdir(os.path.join(TEST_CASES, "specs")))
-    assert len(questions) == 14
+    assert len(questions) == 16
     for question in questions:
         stored = os.path.join(TEST_CASES, question)
         fresh = tmp_path / question
