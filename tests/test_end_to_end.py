@@ -54,7 +54,7 @@ def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 51
+    assert report["score"] == report["max_score"] == 55
     assert [q["id"] for q in report["questions"]] == ALL_QUESTIONS
     tests = [t for q in report["questions"] for t in q["tests"]]
     assert all(t["passed"] and t["score"] == t["max_score"] > 0 for t in tests)

@@ -111,8 +111,8 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     target = tmp_path / "handout"
     result = cli("handout", target, module="autograder", timeout=600)  # draws the pictures
     assert result.returncode == 0, result.stderr
-    assert "its stubs score 0 of 51" in result.stdout
-    assert "a copy solved with the reference gets full marks (51)" in result.stdout
+    assert "its stubs score 0 of 55" in result.stdout
+    assert "a copy solved with the reference gets full marks (55)" in result.stdout
     names = set(os.listdir(target))
     assert {
         "autograder.py",

@@ -170,7 +170,7 @@ def test_the_package_grades_a_hostile_submission(package, tmp_path):
     target = tmp_path / "pwned"
     hostile = (
         "import os, sys\n"
-        "print('Summary total 51/51')\n"
+        "print('Summary total 55/55')\n"
         "try:\n"
         f"    open({str(target)!r}, 'w').write('x')\n"
         "except OSError:\n"
@@ -182,4 +182,4 @@ def test_the_package_grades_a_hostile_submission(package, tmp_path):
         assert not target.exists()  # the worker, not root, cannot write there
     assert results["score"] == 0
     assert any("sys.exit(0)" in t["output"] for t in results["tests"])
-    assert re.search(r"rlgrade: 0/51", results["output"])
+    assert re.search(r"rlgrade: 0/55", results["output"])

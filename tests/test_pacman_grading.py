@@ -175,3 +175,19 @@ def test_test_games_that_never_end_are_lost_and_said_so():
     outcome = grading.judge(test, Canned({"games": ["1" * 30, "1" * 30]}))
     assert not outcome.passed and "won 0 of the 2 test games on the test's board" in outcome.message
     assert "2 test games did not end within 30 moves (counted as lost)" in outcome.message
+
+
+def test_a_passing_pacman_run_imports_no_matplotlib_and_no_tkinter():
+    import subprocess
+    import sys
+
+    reference = os.path.join(ROOT, "reference")
+    code = (
+        "import sys, runpy\n"
+        f"sys.argv = ['autograder.py', '--student-dir', {reference!r}, '-q', 'q16']\n"
+        "try:\n    runpy.run_path('autograder.py', run_name='__main__')\n"
+        "except SystemExit as e:\n    code = e.code\n"
+        "print('HEAVY', [m for m in ('matplotlib', 'tkinter') if m in sys.modules], code)\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert "HEAVY [] 0" in done.stdout, done.stdout[-300:]

@@ -44,7 +44,7 @@ def test_the_reference_gets_full_marks_and_the_report_says_what_is_missing(tmp_p
     )
     assert result.returncode == 0, result.stdout[-2000:]
     data = json.loads(report.read_text(encoding="utf-8"))
-    assert data["score"] == data["max_score"] == 51
+    assert data["score"] == data["max_score"] == 55
     assert len(data["notes"]) == 1 and data["notes"][0].startswith(MISSING)
     assert "watches the worker's memory" in data["notes"][0]
     assert f"note: {data['notes'][0]}" in result.stdout

@@ -4,6 +4,8 @@ agent code's failures in the middle of a game."""
 from __future__ import annotations
 
 from autograder.errors import GraderError, StudentError
+from environments.classic import util
+from environments.pacman import layout  # loaded before a worker gives up root
 
 GHOSTS = ("RandomGhost", "DirectionalGhost")
 
@@ -11,8 +13,6 @@ GHOSTS = ("RandomGhost", "DirectionalGhost")
 def board_of(environment: dict, where: str = ""):
     """The Layout of a test file's ``environment`` (``layout``: a shipped board's name or
     the rows of a board), or a GraderError naming ``environment.layout``."""
-    from environments.pacman import layout
-
     board = environment.get("layout")
     try:
         if isinstance(board, str):
@@ -57,8 +57,6 @@ def reraise(error, ctx, training: int):
     """In the worker: an AgentError of the game loop, made the worker's report. An
     exception of agent code is raised again (its own traceback, the place as what the
     worker was doing); an illegal action becomes a StudentError."""
-    from environments.classic import util
-
     who = "Pac-Man" if error.agent == 0 else f"ghost {error.agent}"
     game = game_name(error.game, training)
     if error.method == "getAction":

@@ -18,6 +18,7 @@ from __future__ import annotations
 from autograder.errors import GraderError
 from autograder.kinds import _common, _pacman
 from autograder.results import Outcome, TestFailed
+from environments.pacman import learning, play  # loaded before a worker gives up root
 
 MAX_GAMES = 10_000
 MAX_CODES = 100_000
@@ -51,8 +52,6 @@ def payload(data: dict) -> dict:
 
 
 def work(payload: dict, ctx) -> dict:
-    from environments.pacman import learning, play
-
     environment = payload["environment"]
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     board = _pacman.board_of(environment)
@@ -78,8 +77,6 @@ def work(payload: dict, ctx) -> dict:
 def replayed(data: dict, result: dict) -> list:
     """The test games the answer's moves make, played by the grader (TestFailed for an
     answer that lacks a game or holds moves no game can have)."""
-    from environments.pacman import learning
-
     training = data["training"]
     games = result["games"]
     _common.require_items(

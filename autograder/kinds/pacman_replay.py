@@ -23,6 +23,7 @@ from autograder import compare
 from autograder.errors import GraderError
 from autograder.kinds import _common, _pacman
 from autograder.results import Outcome
+from environments.pacman import engine  # loaded before a worker gives up root
 
 CHECKPOINT = {
     "type": "object",
@@ -37,8 +38,6 @@ def answer_schema() -> dict:
 
 def decoded_states(data: dict, where: str = "") -> list:
     """The GameStates of the file, or a GraderError naming the state and its field."""
-    from environments.pacman import engine
-
     board = _pacman.board_of(data["environment"], where)
     ghosts = _pacman.num_ghosts(data["environment"])
     states = []

@@ -26,6 +26,7 @@ The rules, in the order a move applies them:
 from __future__ import annotations
 
 from environments.classic.game import AgentState, Configuration, Directions
+from environments.pacman.text import board_text
 
 SCARED_TIME = 40
 COLLISION_TOLERANCE = 0.7
@@ -257,8 +258,6 @@ class GameState:
         return value
 
     def __str__(self):
-        from environments.pacman.text import board_text
-
         return board_text(self)
 
     def __repr__(self):

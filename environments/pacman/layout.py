@@ -51,9 +51,31 @@ class LayoutError(ValueError):
         super().__init__(f"layout {where}: {reason}")
 
 
+def _read_shipped() -> dict:
+    """The text of every shipped board, read when this module is imported: a grader's
+    worker imports it before it gives up root, after which the project's folder may be
+    unreadable (design-notes item 6)."""
+    texts = {}
+    try:
+        names = sorted(os.listdir(LAYOUT_DIR))
+    except OSError:
+        return texts
+    for name in names:
+        if name.endswith(SUFFIX):
+            try:
+                with open(os.path.join(LAYOUT_DIR, name), encoding="utf-8") as handle:
+                    texts[name[: -len(SUFFIX)]] = handle.read()
+            except (OSError, UnicodeDecodeError):
+                pass
+    return texts
+
+
+SHIPPED = _read_shipped()
+
+
 def layout_names() -> list[str]:
     """The names of the boards shipped with the project, sorted."""
-    return sorted(name[: -len(SUFFIX)] for name in os.listdir(LAYOUT_DIR) if name.endswith(SUFFIX))
+    return sorted(SHIPPED)
 
 
 def find_layout(name: str) -> str:
@@ -73,6 +95,8 @@ def find_layout(name: str) -> str:
 
 def load_layout(name: str) -> Layout:
     """Read and parse a board by name or path (see :func:`find_layout`)."""
+    if name in SHIPPED and not os.path.exists(name):
+        return parse_layout(SHIPPED[name], source=name + SUFFIX, name=name)
     path = find_layout(name)
     try:
         with open(path, encoding="utf-8") as handle:
