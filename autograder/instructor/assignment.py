@@ -33,6 +33,8 @@ QUICK = {
     "--steps": 200,
     "--gif-actions": 2,
     "--eval-actions": 10,
+    "--numTraining": 10,  # Pac-Man
+    "--numGames": 12,
 }
 OUTPUTS = (".png", ".gif", ".html", ".json")  # flag values that name a file to write
 PICTURES = {".png": "image/png", ".gif": "image/gif"}
