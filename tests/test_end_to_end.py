@@ -13,7 +13,7 @@ from autograder import budgets
 from .conftest import FIXTURES, ROOT
 
 Q1 = os.path.join(ROOT, "test_cases", "q1")
-ALL_QUESTIONS = [f"q{n}" for n in range(1, 15)]
+ALL_QUESTIONS = [f"q{n}" for n in range(1, 17)]
 CLASSIC = [f"q{n}" for n in range(1, 11)]  # what classic files cover
 MODULE_OF = {
     "q1": "valueIterationAgents",

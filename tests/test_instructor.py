@@ -128,8 +128,8 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     assert "python autograder.py" in (target / "README.md").read_text()
     assert "assignment.html" in (target / "README.md").read_text()
     page = (target / "assignment.html").read_text(encoding="utf-8")
-    assert page.count("<section id='q") == 14 and page.count("src='data:image/") == 10
-    assert (target / "assignment.md").read_text(encoding="utf-8").count("\n## q") == 14
+    assert page.count("<section id='q") == 16 and page.count("src='data:image/") == 12
+    assert (target / "assignment.md").read_text(encoding="utf-8").count("\n## q") == 16
     again = cli("handout", target, module="autograder")
     assert again.returncode == 2 and "not empty" in again.stderr
     # Its own check ran the handout's code: none of that bytecode is handed out.
@@ -162,7 +162,7 @@ def test_a_handout_that_fails_its_check_leaves_nothing_behind(cli, tmp_path):
             target.mkdir()
         result = cli("handout", target, module="autograder", cwd=project)
         assert result.returncode == 2
-        assert "stubs score 51, not 0 (are solutions still in student/?)" in result.stderr
+        assert "stubs score 55, not 0 (are solutions still in student/?)" in result.stderr
         assert "the handout was removed" in result.stderr
         assert not target.exists() if target.name == "new" else os.listdir(target) == []
 

@@ -157,7 +157,7 @@ def test_the_package_grades_a_correct_submission(package, tmp_path):
         for name in ("valueIterationAgents.py", "qlearningAgents.py", "analysis.py")
     }
     results = run_package(package, tmp_path, files)
-    assert results["score"] == 41  # every question whose file it has, hidden tests included
+    assert results["score"] == 45  # every question whose file it has (Pac-Man too), hidden ones
     assert any(
         t["name"].endswith(tuple(f"hidden-0{n}-value_iteration" for n in range(1, 7)))
         for t in results["tests"]
