@@ -19,7 +19,7 @@ def board_of(environment: dict, where: str = ""):
             if "/" in board or "\\" in board or board not in layout.layout_names():
                 raise layout.LayoutError(board, "not a shipped board's name")
             return layout.load_layout(board)
-        return layout.parse_layout("\n".join(board), source="environment.layout")
+        return layout.parse_layout("\n".join(board or []), source="environment.layout")
     except layout.LayoutError as error:
         raise GraderError(
             error.reason if isinstance(board, str) else str(error), where, "environment.layout"

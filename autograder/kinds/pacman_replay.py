@@ -167,7 +167,9 @@ def from_spec(spec: dict) -> dict:
             num_ghosts=_pacman.num_ghosts(data["environment"]),
             limit=record.get("limit", 400),
         )
-        index, states, transitions = {}, [], []
+        index: dict = {}
+        states: list = []
+        transitions: list = []
         for before, action, after, reward in recorded:
             positions = []
             for state in (before, after):
@@ -277,7 +279,9 @@ def simulate(data: dict, variant: str | None) -> list:
                 step *= value
             weights[feature] = weights.get(feature, 0.0) + alpha * step
 
-    results, weights, done = [], {}, 0
+    results: list = []
+    weights: dict = {}
+    done = 0
     transitions = data["transitions"]
     for checkpoint in data["checkpoints"]:
         after = checkpoint["after"]

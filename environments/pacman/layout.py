@@ -55,7 +55,7 @@ def _read_shipped() -> dict:
     """The text of every shipped board, read when this module is imported: a grader's
     worker imports it before it gives up root, after which the project's folder may be
     unreadable (design-notes item 6)."""
-    texts = {}
+    texts: dict[str, str] = {}
     try:
         names = sorted(os.listdir(LAYOUT_DIR))
     except OSError:

@@ -205,7 +205,7 @@ def record_transitions(
 
     saved = random.getstate()
     random.seed(seed)
-    transitions = []
+    transitions: list = []
     try:
         observer = _Observer(agents.PACMAN_AGENTS[pacman](), transitions)
         team = make_ghosts(ghost, num_ghosts)
