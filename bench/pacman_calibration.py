@@ -12,7 +12,11 @@ for the tabular test):
 
     nice -n 10 .venv/bin/python bench/pacman_calibration.py tabular 1000
     nice -n 10 .venv/bin/python bench/pacman_calibration.py approximate 1000
-    .venv/bin/python bench/pacman_calibration.py report    # the summary of both files
+    nice -n 10 .venv/bin/python bench/pacman_calibration.py tabular-wrong 200
+    .venv/bin/python bench/pacman_calibration.py report    # the summary of every file
+
+``SETUP-wrong`` runs a known-wrong implementation instead: the reference whose
+``update`` does nothing (an agent that does not learn), which must fail on every seed.
 """
 
 import json
@@ -36,12 +40,12 @@ SETUPS = {
         {"extractor": "SimpleExtractor"},
         50,
         100,
-        None,
+        90,
     ),
 }
 
 
-def implementations():
+def implementations(wrong: bool = False):
     module = load_agent_module(os.path.join(ROOT, "reference"), "qlearningAgents")
 
     def first_best(cls):
@@ -55,6 +59,17 @@ def implementations():
         FirstBest.__name__ = f"{cls.__name__}FirstBest"
         return FirstBest
 
+    def no_learning(cls):
+        class NoLearning(cls):
+            def update(self, state, action, nextState, reward):
+                pass
+
+        NoLearning.__name__ = f"{cls.__name__}NoLearning"
+        return NoLearning
+
+    classes = ("PacmanQAgent", "ApproximateQAgent")
+    if wrong:
+        return {"no learning": {name: no_learning(getattr(module, name)) for name in classes}}
     return {
         "ties at random": {
             name: getattr(module, name) for name in ("PacmanQAgent", "ApproximateQAgent")
@@ -82,14 +97,14 @@ def run_one(setup: str, implementation, seed: int) -> dict:
     }
 
 
-def calibrate(setup: str, seeds: int, path: str) -> None:
+def calibrate(setup: str, seeds: int, path: str, wrong: bool = False) -> None:
     done = set()
     if os.path.exists(path):
         with open(path, encoding="utf-8") as handle:
             for line in handle:
                 row = json.loads(line)
                 done.add((row["implementation"], row["seed"]))
-    impls = implementations()
+    impls = implementations(wrong)
     with open(path, "a", encoding="utf-8") as handle:
         for seed in range(seeds):
             for name, implementation in impls.items():
@@ -127,6 +142,7 @@ def report(path: str, setup: str) -> None:
         )
         if threshold is not None:
             line += f"  below {threshold}: {sum(w < threshold for w in wins)}"
+        line += f"  largest {wins[-1]}"
         print(line)
         histogram = {}
         for w in wins:
@@ -140,11 +156,14 @@ def result_path(setup: str) -> str:
 
 if __name__ == "__main__":
     what = sys.argv[1] if len(sys.argv) > 1 else "report"
+    names = [f"{name}{suffix}" for name in SETUPS for suffix in ("", "-wrong")]
     if what == "report":
-        for name in SETUPS:
-            report(result_path(name), name)
-    elif what in SETUPS:
-        calibrate(what, int(sys.argv[2]) if len(sys.argv) > 2 else 1000, result_path(what))
-        report(result_path(what), what)
+        for name in names:
+            report(result_path(name), name.removesuffix("-wrong"))
+    elif what in names:
+        setup = what.removesuffix("-wrong")
+        seeds = int(sys.argv[2]) if len(sys.argv) > 2 else 1000
+        calibrate(setup, seeds, result_path(what), wrong=what.endswith("-wrong"))
+        report(result_path(what), setup)
     else:
-        raise SystemExit(f"usage: pacman_calibration.py [report | {' | '.join(SETUPS)}] [SEEDS]")
+        raise SystemExit(f"usage: pacman_calibration.py [report | {' | '.join(names)}] [SEEDS]")
