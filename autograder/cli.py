@@ -338,8 +338,14 @@ def _about(args) -> int:
 
 
 def _self_test(pytest_args: list[str]) -> int:
+    """The suite, on every core (pytest-xdist) unless the arguments choose (``-n 0``,
+    ``-p no:xdist``) or xdist is not installed."""
+    import importlib.util
     import subprocess
 
+    chosen = any(a == "no:xdist" or a.startswith(("-n", "--numprocesses")) for a in pytest_args)
+    if not chosen and importlib.util.find_spec("xdist") is not None:
+        pytest_args = ["-n", "auto", "--dist", "worksteal", *pytest_args]
     command = [sys.executable, "-m", "pytest", os.path.join(ROOT, "tests"), *pytest_args]
     return subprocess.run(command, cwd=ROOT, check=False).returncode
 

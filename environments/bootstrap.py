@@ -23,7 +23,7 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = ("numpy", "pymunk", "matplotlib")
-DEV = ("pytest", "hypothesis", "ruff", "gymnasium")
+DEV = ("pytest", "xdist", "hypothesis", "ruff", "gymnasium")
 VENV = os.path.join(ROOT, ".venv")
 _GUARD = "RLGRADE_BOOTSTRAPPED"
 _PIP_TAIL = 40  # lines of pip's output shown when it fails

@@ -104,3 +104,67 @@ def package(tmp_path_factory):
     )
     assert result.returncode == 0, result.stderr
     return archive
+
+
+# -- CPU time per test (--cpu-durations=N) --------------------------------------------------
+# Wall-clock durations on a shared machine measure the load as much as the test; the CPU
+# time of the test's process and of the processes it waited for (graders, workers, pip)
+# does not. Under pytest-xdist each worker measures its own tests.
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--cpu-durations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="list the N tests that used the most CPU time (0: all), and the total",
+    )
+
+
+def _cpu_seconds() -> float:
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    waited = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + waited.ru_utime + waited.ru_stime
+
+
+def _measuring(config) -> bool:
+    return os.name != "nt" and config.getoption("--cpu-durations") is not None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    if _measuring(item.config):
+        item.stash[_CPU_MARK] = _cpu_seconds()
+    yield
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    if _measuring(item.config) and _CPU_MARK in item.stash:
+        now = _cpu_seconds()
+        spent, item.stash[_CPU_MARK] = now - item.stash[_CPU_MARK], now
+        outcome.get_result().user_properties.append(("cpu_s", spent))
+
+
+_CPU_MARK = pytest.StashKey[float]()
+_CPU_SPENT: dict[str, float] = {}
+
+
+def pytest_runtest_logreport(report):
+    for name, value in report.user_properties:
+        if name == "cpu_s":
+            _CPU_SPENT[report.nodeid] = _CPU_SPENT.get(report.nodeid, 0.0) + value
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    count = config.getoption("--cpu-durations")
+    if count is None or not _CPU_SPENT:
+        return
+    ranked = sorted(_CPU_SPENT.items(), key=lambda item: -item[1])
+    terminalreporter.write_sep("=", f"CPU time of the tests: {sum(_CPU_SPENT.values()):.1f} s")
+    for nodeid, seconds in ranked[: count or None]:
+        terminalreporter.write_line(f"{seconds:8.2f}s  {nodeid}")

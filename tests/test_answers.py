@@ -4,10 +4,10 @@ grader's own code is a test not graded (exit code 2), with every report written.
 
 from __future__ import annotations
 
-import copy
 import functools
 import json
 import os
+import pickle
 
 import pytest
 from hypothesis import given
@@ -21,6 +21,13 @@ from .conftest import ROOT
 TEST_DIR = os.path.join(ROOT, "test_cases")
 
 
+def copied(document):
+    """A deep copy of a JSON document (lists, dicts, numbers, strings), made by pickle:
+    the same as ``copy.deepcopy`` for these types and many times faster on the large
+    answers (a crawler recording's has some 15,000 leaves)."""
+    return pickle.loads(pickle.dumps(document, pickle.HIGHEST_PROTOCOL))
+
+
 class Canned(grading.Session):
     """A session whose worker answers ``answer`` (no process is started)."""
 
@@ -32,7 +39,7 @@ class Canned(grading.Session):
 
     def run(self, test, payload):
         self.current = test
-        return self.accept(test, copy.deepcopy(self.response))
+        return self.accept(test, copied(self.response))
 
 
 @functools.lru_cache(maxsize=1)
@@ -110,7 +117,7 @@ def test_an_answer_without_an_expected_item_fails_naming_it(reference_answers):
         paths = list(list_paths(answer))
         for path in paths[:: max(1, len(paths) // 40)]:
             for position in (0, -1):
-                mutated = copy.deepcopy(answer)
+                mutated = copied(answer)
                 items = at(mutated, path)
                 if not items:
                     continue
@@ -128,7 +135,7 @@ def test_missing_items_are_named_never_their_expected_values(reference_answers):
     last = len(answer["checkpoints"])
     message = judged(test, fewer).message
     assert message.startswith(f"your agent's answer lacks checkpoint {last} (after ")
-    one_less = copy.deepcopy(answer)
+    one_less = copied(answer)
     values = one_less["checkpoints"][-1]["values"]
     position = next(i for i, (_, v) in enumerate(values) if v > 0.1)
     state, value = values.pop(position)
@@ -151,7 +158,7 @@ def test_any_value_anywhere_in_an_answer_never_makes_the_grader_raise(reference_
         leaves = list(leaf_paths(answer))
         for index, path in enumerate(leaves[:: max(1, len(leaves) // 25)]):
             for bad in BAD_LEAVES[index % 3 :: 3]:
-                mutated = copy.deepcopy(answer)
+                mutated = copied(answer)
                 if path:
                     at(mutated, path[:-1])[path[-1]] = bad
                 else:
@@ -162,9 +169,9 @@ def test_any_value_anywhere_in_an_answer_never_makes_the_grader_raise(reference_
 def test_extra_items_never_make_the_grader_raise_nor_pass_a_wrong_answer(reference_answers):
     for test, answer in reference_answers.values():
         for path in list(list_paths(answer))[:30]:
-            mutated = copy.deepcopy(answer)
+            mutated = copied(answer)
             items = at(mutated, path)
-            items.extend(copy.deepcopy(items[:3]) + [None, "junk", {"__type__": "x"}])
+            items.extend(copied(items[:3]) + [None, "junk", {"__type__": "x"}])
             judged(test, mutated)
     test, answer = reference_answers["value_iteration"]
     longer = {"checkpoints": answer["checkpoints"] + answer["checkpoints"][:1]}

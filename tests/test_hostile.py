@@ -50,6 +50,7 @@ def snapshot():
     """The project's files (what an attack must not add to or change)."""
     seen = {}
     skip = {".venv", ".git", "__pycache__", ".pytest_cache", ".hypothesis", ".ruff_cache"}
+    skip |= {".mypy_cache"}  # test_types runs mypy in the project, perhaps at the same time
     for folder, dirs, files in os.walk(ROOT):
         dirs[:] = [d for d in dirs if d not in skip and not d.endswith(".egg-info")]
         for name in files:
