@@ -29,31 +29,26 @@ def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
                 recorded_by_another_physics_engine(os.path.join(stored, name), fresh / name)
 
 
-def without_the_time_limit(stored_path, fresh_path) -> tuple[dict, dict]:
-    """Both files' contents without ``timeout_s``. A time limit is a measurement of the
-    reference's CPU time: generated from scratch (no stored file to keep it), on a loaded
-    machine, it may come out another round number, within a factor of two."""
+def only_the_time_limit_differs(stored_path, fresh_path) -> bool:
+    """A time limit is a measurement of the reference's CPU time: generated from scratch
+    (no stored file to keep it) it may come out another round number, within a factor of
+    two; everything else must be the same."""
     with open(stored_path, encoding="utf-8") as handle:
         stored = json.load(handle)
     fresh = json.loads(fresh_path.read_text(encoding="utf-8"))
     old, new = stored.pop("timeout_s", None), fresh.pop("timeout_s", None)
-    assert (old is None) == (new is None), f"{stored_path}: limit {old}, generated now {new}"
-    if old is not None:
-        assert new / 2 <= old <= new * 2, f"{stored_path}: limit {old} s, generated now {new} s"
-    return stored, fresh
-
-
-def only_the_time_limit_differs(stored_path, fresh_path) -> bool:
-    """Everything but the time limit is the same."""
-    stored, fresh = without_the_time_limit(stored_path, fresh_path)
-    return stored == fresh
+    if stored != fresh or old is None or new is None:
+        return False
+    assert new / 2 <= old <= new * 2, f"{stored_path}: limit {old} s, generated now {new} s"
+    return True
 
 
 def recorded_by_another_physics_engine(stored_path, fresh_path):
     """A crawler recording made with another pymunk differs in its rewards (and so in its
-    expected values) and in nothing else (its time limit as above): the same seed explores
-    the same states."""
-    stored, fresh = without_the_time_limit(stored_path, fresh_path)
+    expected values) and in nothing else: the same seed explores the same states."""
+    with open(stored_path, encoding="utf-8") as handle:
+        stored = json.load(handle)
+    fresh = json.loads(fresh_path.read_text(encoding="utf-8"))
     assert stored.get("recorded_with") != fresh.get("recorded_with"), (
         f"{stored_path} differs although the physics is the same"
     )
