@@ -164,7 +164,12 @@ def pytest_terminal_summary(terminalreporter, config):
     count = config.getoption("--cpu-durations")
     if count is None or not _CPU_SPENT:
         return
-    ranked = sorted(_CPU_SPENT.items(), key=lambda item: -item[1])
+    files: dict[str, float] = {}
+    for nodeid, seconds in _CPU_SPENT.items():
+        files[nodeid.split("::")[0]] = files.get(nodeid.split("::")[0], 0.0) + seconds
     terminalreporter.write_sep("=", f"CPU time of the tests: {sum(_CPU_SPENT.values()):.1f} s")
-    for nodeid, seconds in ranked[: count or None]:
+    for name, seconds in sorted(files.items(), key=lambda item: -item[1]):
+        terminalreporter.write_line(f"{seconds:8.2f}s  {name}")
+    terminalreporter.write_sep("-", "the tests that used the most")
+    for nodeid, seconds in sorted(_CPU_SPENT.items(), key=lambda item: -item[1])[: count or None]:
         terminalreporter.write_line(f"{seconds:8.2f}s  {nodeid}")

@@ -205,3 +205,32 @@ def test_a_reference_that_lacks_a_dependency_is_a_set_up_problem():
     said = _set_up_problem("ModuleNotFoundError: No module named 'pymunk' (while loading)")
     assert said.startswith("pymunk cannot be imported") and "not at fault" in said
     assert _set_up_problem("ModuleNotFoundError: No module named 'util2'") is None
+
+
+def test_the_self_test_runs_on_every_core_unless_told(monkeypatch):
+    """``--self-test`` passes ``-n auto`` to pytest (pytest-xdist, in the dev extra); the
+    arguments after it may choose otherwise, and without xdist it runs in one process."""
+    import importlib.util
+
+    from autograder import cli
+
+    commands = []
+
+    def run(command, **kwargs):
+        commands.append(command)
+        return subprocess.CompletedProcess(command, 0)
+
+    monkeypatch.setattr(subprocess, "run", run)
+    assert "xdist" in bootstrap.DEV
+    for args in ([], ["-x", "tests/test_layout.py"], ["-n", "0"], ["-n4"], ["-p", "no:xdist"]):
+        assert cli._self_test(args) == 0
+    tests = os.path.join(ROOT, "tests")
+    default = [sys.executable, "-m", "pytest", tests, "-n", "auto", "--dist", "worksteal"]
+    assert commands[:2] == [default, [*default, "-x", "tests/test_layout.py"]]
+    assert [c[4:] for c in commands[2:]] == [["-n", "0"], ["-n4"], ["-p", "no:xdist"]]
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "xdist" else real(name, *a)
+    )
+    cli._self_test([])
+    assert commands[-1] == [sys.executable, "-m", "pytest", tests]
