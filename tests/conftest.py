@@ -81,6 +81,18 @@ def cli():
     return run_cli
 
 
+@pytest.fixture(scope="session", autouse=True)
+def bytecode():
+    """The framework's bytecode, written once before the first test. Where
+    PYTHONDONTWRITEBYTECODE is set (this machine sets it) Python never writes it, so every
+    grader and worker the tests start would compile the modules it imports again; the
+    files written are the ones Python would write itself."""
+    import compileall
+
+    for folder in ("autograder", "environments"):
+        compileall.compile_dir(os.path.join(ROOT, folder), quiet=1)
+
+
 @pytest.fixture(scope="session")
 def reference_vi():
     """The reference ValueIterationAgent class, loaded the way agent code is loaded."""
