@@ -338,8 +338,14 @@ def _about(args) -> int:
 
 
 def _self_test(pytest_args: list[str]) -> int:
+    """The suite, on every core (pytest-xdist) unless the arguments choose (``-n 0``,
+    ``-p no:xdist``) or xdist is not installed."""
+    import importlib.util
     import subprocess
 
+    chosen = any(a == "no:xdist" or a.startswith(("-n", "--numprocesses")) for a in pytest_args)
+    if not chosen and importlib.util.find_spec("xdist") is not None:
+        pytest_args = ["-n", "auto", "--dist", "worksteal", *pytest_args]
     command = [sys.executable, "-m", "pytest", os.path.join(ROOT, "tests"), *pytest_args]
     return subprocess.run(command, cwd=ROOT, check=False).returncode
 
@@ -351,12 +357,24 @@ def _selected(args) -> list[str] | None:
 
 
 def _grade(args, started: float | None = None) -> int:
-    from autograder import discovery, grading, report
-
     student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
     student_dir = find_agent_folder(student_dir)
+    from autograder.sandbox.grader import Worker
+
+    limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
+    worker = Worker(student_dir, limits)
+    try:
+        worker.start()  # it boots while the grader reads the test files
+        return _grade_with(worker, limits, args, student_dir, started)
+    finally:
+        worker.close()  # grading closed it already, unless grading never began
+
+
+def _grade_with(worker, limits: Limits, args, student_dir: str, started: float | None) -> int:
+    from autograder import discovery, grading, report
+
     course = None
     if args.test:
         questions = [discovery.single_test(args.test, args.test_dir or TEST_DIR)]
@@ -390,7 +408,6 @@ def _grade(args, started: float | None = None) -> int:
     )
     text.write(f"Grading {shown(student_dir)}")
     text.write()
-    limits = Limits(memory_mb=args.memory_mb, output_chars=args.output_chars)
     options = grading.Options(
         agent_dir=student_dir,
         timeout_s=args.timeout,
@@ -401,7 +418,7 @@ def _grade(args, started: float | None = None) -> int:
         started=started,
         notes=notes,
     )
-    result = grading.grade(questions, options, observer=text)
+    result = grading.grade(questions, options, observer=text, worker=worker)
     result.course = course
     text.total(result)
     if args.json:

@@ -81,6 +81,18 @@ def cli():
     return run_cli
 
 
+@pytest.fixture(scope="session", autouse=True)
+def bytecode():
+    """The framework's bytecode, written once before the first test. Where
+    PYTHONDONTWRITEBYTECODE is set (this machine sets it) Python never writes it, so every
+    grader and worker the tests start would compile the modules it imports again; the
+    files written are the ones Python would write itself."""
+    import compileall
+
+    for folder in ("autograder", "environments"):
+        compileall.compile_dir(os.path.join(ROOT, folder), quiet=1)
+
+
 @pytest.fixture(scope="session")
 def reference_vi():
     """The reference ValueIterationAgent class, loaded the way agent code is loaded."""
@@ -104,3 +116,72 @@ def package(tmp_path_factory):
     )
     assert result.returncode == 0, result.stderr
     return archive
+
+
+# -- CPU time per test (--cpu-durations=N) --------------------------------------------------
+# Wall-clock durations on a shared machine measure the load as much as the test; the CPU
+# time of the test's process and of the processes it waited for (graders, workers, pip)
+# does not. Under pytest-xdist each worker measures its own tests.
+
+
+def pytest_addoption(parser):
+    parser.addoption(
+        "--cpu-durations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="list the N tests that used the most CPU time (0: all), and the total",
+    )
+
+
+def _cpu_seconds() -> float:
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    waited = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + waited.ru_utime + waited.ru_stime
+
+
+def _measuring(config) -> bool:
+    return os.name != "nt" and config.getoption("--cpu-durations") is not None
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_setup(item):
+    if _measuring(item.config):
+        item.stash[_CPU_MARK] = _cpu_seconds()
+    yield
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    if _measuring(item.config) and _CPU_MARK in item.stash:
+        now = _cpu_seconds()
+        spent, item.stash[_CPU_MARK] = now - item.stash[_CPU_MARK], now
+        outcome.get_result().user_properties.append(("cpu_s", spent))
+
+
+_CPU_MARK = pytest.StashKey[float]()
+_CPU_SPENT: dict[str, float] = {}
+
+
+def pytest_runtest_logreport(report):
+    for name, value in report.user_properties:
+        if name == "cpu_s":
+            _CPU_SPENT[report.nodeid] = _CPU_SPENT.get(report.nodeid, 0.0) + value
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    count = config.getoption("--cpu-durations")
+    if count is None or not _CPU_SPENT:
+        return
+    files: dict[str, float] = {}
+    for nodeid, seconds in _CPU_SPENT.items():
+        files[nodeid.split("::")[0]] = files.get(nodeid.split("::")[0], 0.0) + seconds
+    terminalreporter.write_sep("=", f"CPU time of the tests: {sum(_CPU_SPENT.values()):.1f} s")
+    for name, seconds in sorted(files.items(), key=lambda item: -item[1]):
+        terminalreporter.write_line(f"{seconds:8.2f}s  {name}")
+    terminalreporter.write_sep("-", "the tests that used the most")
+    for nodeid, seconds in sorted(_CPU_SPENT.items(), key=lambda item: -item[1])[: count or None]:
+        terminalreporter.write_line(f"{seconds:8.2f}s  {nodeid}")

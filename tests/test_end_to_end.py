@@ -13,7 +13,7 @@ from autograder import budgets
 from .conftest import FIXTURES, ROOT
 
 Q1 = os.path.join(ROOT, "test_cases", "q1")
-ALL_QUESTIONS = [f"q{n}" for n in range(1, 15)]
+ALL_QUESTIONS = [f"q{n}" for n in range(1, 17)]
 CLASSIC = [f"q{n}" for n in range(1, 11)]  # what classic files cover
 MODULE_OF = {
     "q1": "valueIterationAgents",
@@ -38,7 +38,8 @@ def test_stubs_grade_to_zero_and_name_the_missing_method(cli):
     for question in report["questions"]:
         for test in question["tests"]:
             assert not test["passed"]
-            if question["id"] in ("q2", "q3", "q8", "q9", "q11", "q14"):  # built on q1 or q6
+            if question["id"] in ("q2", "q3", "q8", "q9", "q11", "q14", "q15", "q16"):
+                # built on q1, q6 or q10
                 assert test["message"].startswith("skipped: it builds on q")
                 continue
             file = MODULE_OF.get(question["id"], "qlearningAgents") + ".py"
@@ -53,7 +54,7 @@ def test_reference_gets_full_marks(cli):
     result = cli("--student-dir", os.path.join(ROOT, "reference"), "--json", "-")
     assert result.returncode == 0, result.stderr
     report = report_of(result)
-    assert report["score"] == report["max_score"] == 51
+    assert report["score"] == report["max_score"] == 55
     assert [q["id"] for q in report["questions"]] == ALL_QUESTIONS
     tests = [t for q in report["questions"] for t in q["tests"]]
     assert all(t["passed"] and t["score"] == t["max_score"] > 0 for t in tests)

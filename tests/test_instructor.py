@@ -16,7 +16,7 @@ def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
     result = cli("generate", "--all", "--test-dir", tmp_path, module="autograder")
     assert result.returncode == 0, result.stderr
     questions = sorted(n[:-5] for n in os.listdir(os.path.join(TEST_CASES, "specs")))
-    assert len(questions) == 14
+    assert len(questions) == 16
     for question in questions:
         stored = os.path.join(TEST_CASES, question)
         fresh = tmp_path / question
@@ -112,8 +112,8 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     target = tmp_path / "handout"
     result = cli("handout", target, module="autograder", timeout=600)  # draws the pictures
     assert result.returncode == 0, result.stderr
-    assert "its stubs score 0 of 51" in result.stdout
-    assert "a copy solved with the reference gets full marks (51)" in result.stdout
+    assert "its stubs score 0 of 55" in result.stdout
+    assert "a copy solved with the reference gets full marks (55)" in result.stdout
     names = set(os.listdir(target))
     assert {
         "autograder.py",
@@ -129,8 +129,8 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     assert "python autograder.py" in (target / "README.md").read_text()
     assert "assignment.html" in (target / "README.md").read_text()
     page = (target / "assignment.html").read_text(encoding="utf-8")
-    assert page.count("<section id='q") == 14 and page.count("src='data:image/") == 10
-    assert (target / "assignment.md").read_text(encoding="utf-8").count("\n## q") == 14
+    assert page.count("<section id='q") == 16 and page.count("src='data:image/") == 12
+    assert (target / "assignment.md").read_text(encoding="utf-8").count("\n## q") == 16
     again = cli("handout", target, module="autograder")
     assert again.returncode == 2 and "not empty" in again.stderr
     # Its own check ran the handout's code: none of that bytecode is handed out.
@@ -163,7 +163,7 @@ def test_a_handout_that_fails_its_check_leaves_nothing_behind(cli, tmp_path):
             target.mkdir()
         result = cli("handout", target, module="autograder", cwd=project)
         assert result.returncode == 2
-        assert "stubs score 51, not 0 (are solutions still in student/?)" in result.stderr
+        assert "stubs score 55, not 0 (are solutions still in student/?)" in result.stderr
         assert "the handout was removed" in result.stderr
         assert not target.exists() if target.name == "new" else os.listdir(target) == []
 
