@@ -23,7 +23,19 @@ import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 RUNTIME = ("numpy", "pymunk", "matplotlib")
-DEV = ("pytest", "xdist", "hypothesis", "ruff", "gymnasium")
+# The dev extra of pyproject.toml by import name (a test keeps the two in step): a .venv
+# made before a package joined the extra is completed, not left to fail the suite.
+DEV = (
+    "pytest",
+    "xdist",
+    "hypothesis",
+    "ruff",
+    "jsonschema",
+    "selenium",
+    "gymnasium",
+    "yaml",
+    "mypy",
+)
 VENV = os.path.join(ROOT, ".venv")
 _GUARD = "RLGRADE_BOOTSTRAPPED"
 _PIP_TAIL = 40  # lines of pip's output shown when it fails

@@ -207,6 +207,16 @@ def test_a_reference_that_lacks_a_dependency_is_a_set_up_problem():
     assert _set_up_problem("ModuleNotFoundError: No module named 'util2'") is None
 
 
+def test_the_dev_extra_is_what_set_up_checks():
+    """Every package of pyproject's dev extra is one that set-up looks for, so a .venv
+    made before a package joined the extra (mypy, say) is completed on the next run."""
+    text = open(os.path.join(ROOT, "pyproject.toml"), encoding="utf-8").read()
+    extra = re.search(r"^dev = \[(.*?)^\]", text, re.S | re.M).group(1)
+    names = re.findall(r'^\s*"([A-Za-z0-9_.-]+)', extra, re.M)
+    import_name = {"pytest-xdist": "xdist", "pyyaml": "yaml"}
+    assert sorted(import_name.get(n, n) for n in names) == sorted(bootstrap.DEV)
+
+
 def test_the_self_test_runs_on_every_core_unless_told(monkeypatch):
     """``--self-test`` passes ``-n auto`` to pytest (pytest-xdist, in the dev extra); the
     arguments after it may choose otherwise, and without xdist it runs in one process."""
