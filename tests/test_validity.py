@@ -14,7 +14,7 @@ import pytest
 from . import validity
 
 WRONG = ("vi_buggy", "analysis_buggy", "q_buggy", "passive_buggy")
-CORRECT = ("vi_correct", "q_correct", "passive_correct")
+CORRECT = ("vi_correct", "analysis_correct", "q_correct", "passive_correct")
 
 
 # Variants that today's kinds cannot yet tell from right answers, and why.

@@ -182,10 +182,17 @@ def grade(test, session) -> Outcome:
         return Outcome(not message, message)
     k = data["states"][0]["legal_actions"]
     random_share = (k - 1) / k
+    # Every call here is in one episode: a coin flipped once per episode (in startEpisode,
+    # say) explores at every call or at none, as an agent that never or always explores.
+    once = "the coin must be flipped at every call of getAction, not once per episode"
     if non_greedy == 0:
-        diagnosis = "your agent never explored: does getAction use util.flipCoin(self.epsilon)?"
+        diagnosis = (
+            f"your agent never explored: does getAction use util.flipCoin(self.epsilon)? ({once})"
+        )
     elif abs(share - random_share) < 0.03 and abs(expected - random_share) > 0.05:
-        diagnosis = "your agent seems to pick a random action every time, whatever epsilon is"
+        diagnosis = (
+            f"your agent seems to pick a random action every time, whatever epsilon is ({once})"
+        )
     elif share > expected:
         diagnosis = "your agent explores more often than epsilon says"
     else:

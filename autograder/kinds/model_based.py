@@ -105,6 +105,48 @@ def simulate_rewards(data: dict, count: int, average: str) -> dict:
     return {(s, a, t): sums[share(s, a, t)] / seen[share(s, a, t)] for (s, a, t) in last}
 
 
+class _Model:
+    """The MDP a learner's model describes (what ``getLearnedMDP`` gives value
+    iteration), each outcome listed ``listed[(s, a, s')]`` times."""
+
+    def __init__(self, t_hat: dict, r_hat: dict, listed: dict):
+        self.states: list = []
+        self.outcomes: dict = {}
+        for s, a, t in t_hat:
+            for state in (s, t):
+                if state not in self.states:
+                    self.states.append(state)
+            self.outcomes.setdefault(s, {}).setdefault(a, []).extend([t] * listed[(s, a, t)])
+        self.t_hat, self.r_hat = t_hat, r_hat
+
+    def getStates(self):
+        return self.states
+
+    def getPossibleActions(self, state):
+        return list(self.outcomes.get(state, {}))
+
+    def getTransitionStatesAndProbs(self, state, action):
+        return [(t, self.t_hat[(state, action, t)]) for t in self.outcomes[state][action]]
+
+    def getReward(self, state, action, next_state):
+        return self.r_hat[(state, action, next_state)]
+
+
+def simulate_values(data: dict, count: int, listing: str = "once") -> dict:
+    """The values of value iteration (the test's ``iterations``) on the right model after
+    ``count`` episodes, each outcome listed once (right) or once per time it was seen
+    ("seen": an outcome listed again at every observation)."""
+    from autograder.kinds import _planning
+
+    seen: dict = {}
+    for transition in _passive.flat({"episodes": data["episodes"][:count]}):
+        s, a, t, _ = _passive.decoded(transition)
+        seen[(s, a, t)] = seen.get((s, a, t), 0) + 1
+    listed = seen if listing == "seen" else dict.fromkeys(seen, 1)
+    model = _Model(simulate(data, count, "pair"), simulate_rewards(data, count, "outcome"), listed)
+    return _planning.value_iteration(model, data["agent"]["discount"], data["iterations"])
+
+
 HINTS = {
     "state": "your T^ normalizes the counts over every action taken in the state; "
     "normalize per (state, action) pair",
@@ -113,6 +155,9 @@ HINTS = {
     "pair": "your R^ averages the rewards over every outcome of (state, action); average "
     "them per (state, action, nextState)",
     "last": "your R^ is the last reward seen; average every reward seen on that transition",
+    "listed": "your T^ and R^ are right, but the values of value iteration on your learned "
+    "MDP match a model that lists an outcome twice, once for every time it was seen: "
+    "getObservedOutcomes must list each outcome of (state, action) once",
 }
 
 
@@ -139,6 +184,12 @@ def hint(data, position, output) -> str:
         for average in ("pair", "last"):
             if agrees(simulate_rewards(data, count, average), 1):
                 return HINTS[average]
+        return ""
+    if "iterations" in data and not _passive.matches(
+        output, simulate_values(data, count), tolerance
+    ):
+        if _passive.matches(output, simulate_values(data, count, "seen"), tolerance):
+            return HINTS["listed"]
     return ""
 
 
@@ -160,6 +211,12 @@ def caught(data) -> dict:
             found[name] = found[name] or any(
                 not compare.close(wrong.get(key, 0.0), right.get(key, 0.0), tolerance)
                 for key in keys
+            )
+        states = [decode_state(entry["state"]) for entry in checkpoint.get("values", [])]
+        if states and "iterations" in data:
+            right, wrong = simulate_values(data, count), simulate_values(data, count, "seen")
+            found["listed"] = found["listed"] or any(
+                not compare.close(wrong.get(s, 0.0), right.get(s, 0.0), tolerance) for s in states
             )
     return found
 

@@ -208,6 +208,9 @@ MISTAKES = {
 READINGS = {
     "values": "the Q-values are right but the values are not: check computeValueFromQValues",
     "policy": "the Q-values are right but the greedy action is not: check computeActionFromQValues",
+    "unchanged": "every Q-value getQValue reads is still 0 after the updates: update must "
+    "change the table getQValue reads (an agent that extends QLearningAgent keeps its "
+    "Q-values there, not in a second table)",
 }
 
 
@@ -263,20 +266,26 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
         return READINGS["values"]
     if mismatches and all(m.what == "policy" for m in mismatches):
         return READINGS["policy"]
-    if data["agent"]["class"] == "ApproximateQAgent":
-        what, known, simulation = "weights", WEIGHT_MISTAKES, simulate_weights
-    elif data["agent"]["class"] == "QLearningAgent":
-        what, known, simulation = "qvalues", MISTAKES, simulate
-    else:
-        return ""  # no simulation with an exploration function
-    readings = []
+    what = "weights" if data["agent"]["class"] == "ApproximateQAgent" else "qvalues"
+    readings, expected = [], []
     for position_, (checkpoint, output) in enumerate(zip(data["checkpoints"], outputs)):
         actual = compare.index_outputs(output)[what]
         if all(isinstance(v, float) for v in actual.values()):
             readings.append((checkpoint["after"], actual))
+            expected += [entry["value"] for entry in checkpoint.get(what, [])]
         elif position_ == position:
             return ""
     tolerance = compare.tolerance_of(data)
+    # Nothing learnt where something is expected: named only when no known mistake's
+    # simulation learns nothing there too (one of them would be as good an explanation).
+    learnt = any(not compare.close(0.0, value, tolerance) for value in expected)
+    unchanged = learnt and not any(v for _, actual in readings for v in actual.values())
+    if data["agent"]["class"] == "ApproximateQAgent":
+        known, simulation = WEIGHT_MISTAKES, simulate_weights
+    elif data["agent"]["class"] == "QLearningAgent":
+        known, simulation = MISTAKES, simulate
+    else:  # no simulation with an exploration function
+        return READINGS["unchanged"] if unchanged else ""
 
     def agrees(variant):
         tables = simulation(data, variant)
@@ -289,7 +298,9 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
     if agrees("right"):
         return ""  # right where they are numbers: no known mistake explains the failure
     if all(value == 0.0 for _, actual in readings for value in actual.values()):
-        return ""  # nothing learnt: a mistake that learns nothing here is no explanation
+        if unchanged and what == "qvalues" and not any(agrees(variant) for variant in known):
+            return READINGS["unchanged"]
+        return ""  # a mistake that learns nothing here is no explanation
     matches = [hint for variant, hint in known.items() if agrees(variant)]
     prefix = f"your {'weights' if what == 'weights' else 'Q-values'} match "
     if len(matches) > 1:
