@@ -5,7 +5,7 @@ from __future__ import annotations
 from autograder import compare
 from autograder.errors import GraderError
 from autograder.protocol import decode_state, encode_action, encode_number, encode_state
-from autograder.results import TestFailed
+from autograder.results import Outcome, TestFailed
 
 # -- answer schemas: the shapes of what ``work`` returns (see autograder.schema) ----------
 TEXT = {"type": "string", "maxLength": 200}
@@ -249,3 +249,40 @@ def expectations(output: dict, tolerance, values=True, qvalues=True, policy=True
             entries.append({"state": state, "actions": accepted})
         result["policy"] = entries
     return result
+
+
+def after_updates(position: int, checkpoint: dict) -> str:
+    """The name of a checkpoint ``{"after": n}`` in messages: "after n updates"."""
+    after = checkpoint["after"]
+    return f"after {after} update{'s' if after != 1 else ''}"
+
+
+def grade_checkpoints(
+    test, session, payload, label_of, order=compare.ORDER, hint=None, details=("actual",)
+) -> Outcome:
+    """The usual ``grade``: run ``payload``, compare every checkpoint of the answer with
+    the test's (``order``: which items first), and pass, or fail naming the first that
+    differs, with ``hint(position, outputs, mismatches)``'s text when it has one.
+    A failure's details hold ``checkpoint`` (its position) and those of ``details``
+    ("actual": the answer there, "mismatches": what differs), as each kind has shown
+    them."""
+    data = test.data
+    outputs = session.run(test, payload)["checkpoints"]
+    failing = first_failing(
+        data["checkpoints"],
+        outputs,
+        compare.tolerance_of(data),
+        label_of,
+        session.hide_expected,
+        order=order,
+    )
+    if failing is None:
+        return Outcome(True)
+    message, position, mismatches = failing
+    text = hint(position, outputs, mismatches) if hint else ""
+    if text:
+        message += f"\nhint: {text}"
+    shown = {"actual": outputs[position], "mismatches": mismatches}
+    return Outcome(
+        False, message, details={"checkpoint": position, **{k: shown[k] for k in details}}
+    )

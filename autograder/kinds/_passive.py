@@ -53,7 +53,14 @@ class Passive:
         return payload_of(data, self.count_name)
 
     def grade(self, test, session) -> Outcome:
-        return grade_checkpoints(test, session, self.payload(test.data), self.label, self.hint)
+        data = test.data
+
+        def hint(position, outputs, _mismatches):
+            return self.hint(data, position, outputs[position]) if self.hint else ""
+
+        return _common.grade_checkpoints(
+            test, session, self.payload(data), self.label, ("model", "values"), hint, ()
+        )
 
     def from_spec(self, spec: dict) -> dict:
         return from_spec(spec, self.count_name)
@@ -136,26 +143,6 @@ def observe(ctx, agent, transition, method="observeTransition"):
         next_state,
         reward,
     )
-
-
-def grade_checkpoints(test, session, payload, label, hint=None) -> Outcome:
-    data = test.data
-    outputs = session.run(test, payload)["checkpoints"]
-    failing = _common.first_failing(
-        data["checkpoints"],
-        outputs,
-        compare.tolerance_of(data),
-        label,
-        session.hide_expected,
-        order=("model", "values"),
-    )
-    if failing is None:
-        return Outcome(True)
-    message, position, mismatches = failing
-    text = hint(data, position, outputs[position]) if hint else ""
-    if text:
-        message += f"\nhint: {text}"
-    return Outcome(False, message, details={"checkpoint": position})
 
 
 def known_mistake(data, position, output, count_name, simulate, hints) -> str:

@@ -117,29 +117,19 @@ def work(payload: dict, ctx) -> dict:
     return {"checkpoints": outputs}
 
 
-def label(position: int, checkpoint: dict) -> str:
-    after = checkpoint["after"]
-    return f"after {after} update{'s' if after != 1 else ''}"
+label = _common.after_updates  # a checkpoint's name in messages
 
 
 def grade(test, session) -> Outcome:
     data = test.data
-    outputs = session.run(test, payload(data))["checkpoints"]
-    failing = _common.first_failing(
-        data["checkpoints"],
-        outputs,
-        compare.tolerance_of(data),
+    return _common.grade_checkpoints(
+        test,
+        session,
+        payload(data),
         label,
-        session.hide_expected,
-        order=("weights",),
+        ("weights",),
+        lambda _position, outputs, _mismatches: mistake_hint(data, outputs),
     )
-    if failing is None:
-        return Outcome(True)
-    message, position, _mismatches = failing
-    hint = mistake_hint(data, outputs)
-    if hint:
-        message += f"\nhint: {hint}"
-    return Outcome(False, message, details={"checkpoint": position, "actual": outputs[position]})
 
 
 # -- generation ----------------------------------------------------------------------

@@ -57,20 +57,13 @@ def work(payload: dict, ctx) -> dict:
 
 
 def grade(test, session) -> Outcome:
-    data = test.data
-    outputs = session.run(test, payload(data))["checkpoints"]
-    failing = _common.first_failing(
-        data["checkpoints"],
-        outputs,
-        compare.tolerance_of(data),
+    return _common.grade_checkpoints(
+        test,
+        session,
+        payload(test.data),
         lambda position, checkpoint: f"after {plural(checkpoint['iterations'], 'iteration')}",
-        hide_expected=session.hide_expected,
+        details=("actual", "mismatches"),
     )
-    if failing is None:
-        return Outcome(True)
-    message, position, mismatches = failing
-    details = {"checkpoint": position, "actual": outputs[position], "mismatches": mismatches}
-    return Outcome(False, message, details=details)
 
 
 def skeleton(data: dict) -> dict:
