@@ -71,6 +71,18 @@ def test_an_endless_loop_in_training_ends_at_the_time_limit_and_nothing_else_is_
     assert len(replays) == 2 and all(t["passed"] for t in replays)
 
 
+def test_an_approximate_agent_that_does_not_learn_fails_the_live_test(tmp_path):
+    """q16's live bar (20 of 100) sits below a correct agent's worst calibrated run (37)
+    and far above an agent whose weights never move (at most 5 wins)."""
+    learn = "            self.weights[feature] += self.alpha * difference * value\n"
+    folder = reference_with(tmp_path, learn, "            pass\n")
+    test = os.path.join(ROOT, "test_cases", "q16", "03-live-mediumGrid.json")
+    report = report_of(run_cli("--student-dir", folder, "-t", test, "--json", "-"))
+    (result,) = report["questions"][0]["tests"]
+    assert not result["passed"], result["message"]
+    assert "at least 20 are needed" in result["message"]
+
+
 def test_an_agent_that_raises_in_final_is_told_where(tmp_path):
     folder = reference_with(
         tmp_path, FINAL, "    def final(self, state):\n        raise RuntimeError('no end')\n"
