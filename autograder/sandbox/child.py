@@ -354,9 +354,24 @@ def _take_channel():
     return os.fdopen(request_fd, "rb"), os.fdopen(response_fd, "wb")
 
 
+def _site(folders) -> None:
+    """What ``site`` would have done for an isolated interpreter, less what costs: the
+    worker starts with ``-S``; the grader names the folders (site-packages, and those of
+    ``.pth`` files), and agent code gets ``exit``, ``quit``, ``help`` as builtins."""
+    import site
+
+    for folder in folders or ():
+        if isinstance(folder, str) and folder not in sys.path:
+            sys.path.append(folder)
+    site.setquit()
+    site.setcopyright()
+    site.sethelper()
+
+
 def serve(agent_dir: str, settings_json: str) -> None:
     requests, responses = _take_channel()
     settings = json.loads(settings_json)
+    _site(settings.get("site"))
     output_chars = int(settings.get("output_chars", OUTPUT_CHARS))
     portable = bool(settings.get("portable"))
     if portable:

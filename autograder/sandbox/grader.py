@@ -9,12 +9,15 @@ dies, becomes a failure of that test; the next request gets a new worker.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import queue
 import shutil
+import stat
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from typing import IO, Any
@@ -32,6 +35,43 @@ _BOOT = (
     "from autograder.sandbox.child import serve; "
     "serve(sys.argv[2], sys.argv[3])"
 )
+
+
+@functools.lru_cache(maxsize=1)
+def site_folders() -> tuple[str, ...]:
+    """The folders ``site`` gives an isolated interpreter (``-I``): site-packages (with
+    the system's, where a venv includes them) and the folders their ``.pth`` files name.
+
+    A worker starts without ``site`` (``-S``) and puts these on its path itself: running
+    ``site`` costs a worker more than the rest of its start-up (the ``import`` lines of
+    ``.pth`` files: an editable install's finder imports pathlib, re and more), and
+    agent code needs only the folders. The lines of ``.pth`` files that run code are
+    not run in the worker (nor ``sitecustomize``)."""
+    import site
+
+    folders: list[str] = []
+    for folder in site.getsitepackages():
+        if not os.path.isdir(folder) or folder in folders:
+            continue
+        folders.append(folder)
+        try:
+            names = sorted(name for name in os.listdir(folder) if name.endswith(".pth"))
+        except OSError:
+            continue
+        for name in names:
+            try:
+                with open(os.path.join(folder, name), encoding="utf-8") as handle:
+                    lines = handle.read().splitlines()
+            except (OSError, UnicodeDecodeError):
+                continue
+            for line in lines:
+                line = line.rstrip()
+                if not line or line.startswith(("#", "import ", "import\t")):
+                    continue
+                named = os.path.abspath(os.path.join(folder, line))
+                if os.path.isdir(named) and named not in folders:
+                    folders.append(named)
+    return tuple(folders)
 
 
 def gives_up_root(limits: Limits, platform: isolation.Platform | None = None) -> bool:
@@ -71,6 +111,8 @@ def hide_project() -> None:
 
 RUNTIME = "runtime"  # the framework's copy beside the agent's, in the slot's folder
 FRAMEWORK_PACKAGES = ("autograder", "environments")
+SHARED_RUNTIME = "runtime-"  # + the framework's key: the copy private slots share
+SHARED_RUNTIME_KEPT_S = 3600.0  # a shared copy of another version unused this long goes
 
 
 def framework_copy(target: str) -> str:
@@ -84,6 +126,78 @@ def framework_copy(target: str) -> str:
         for name in files:
             os.chmod(os.path.join(parent, name), 0o644)
     return target
+
+
+def framework_key() -> str:
+    """A digest of the framework's files as they are now: every path, size, mode, inode
+    and change time (a file edited or replaced since gives another key, and so does
+    another checkout or copy of the project)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    for package in FRAMEWORK_PACKAGES:
+        for parent, dirs, files in os.walk(os.path.join(ROOT, package)):
+            dirs.sort()
+            for name in sorted(files):
+                path = os.path.join(parent, name)
+                info = os.lstat(path)
+                line = f"{path}\0{info.st_size}\0{info.st_mode}\0{info.st_dev}\0{info.st_ino}"
+                line += f"\0{info.st_mtime_ns}\0{info.st_ctime_ns}\n"
+                digest.update(line.encode("utf-8", "surrogateescape"))
+    return digest.hexdigest()[:32]
+
+
+def shared_framework(folder: str) -> str:
+    """The framework's copy for private slots' workers, in ``folder`` (root's alone: the
+    lock folder), made once per version of the framework's files and kept.
+
+    Root owns every file and folder of it (0644, 0755) and nobody else can write in
+    ``folder``, so no worker can change what another imports; a worker reaches it only
+    through the descriptor it opens as root for its path (``folder`` itself stays
+    closed to it). Copying the framework and removing the copy cost a grade about a
+    tenth of a second of wall time on this machine's disk. A copy of another version
+    that no grade used for an hour is removed."""
+    key = framework_key()
+    target = os.path.join(folder, SHARED_RUNTIME + key)
+    if not _root_folder(target):
+        scratch = tempfile.mkdtemp(prefix=f"{SHARED_RUNTIME}{key}.", dir=folder)
+        try:
+            made = framework_copy(os.path.join(scratch, "copy"))
+            try:
+                os.rename(made, target)
+            except OSError:  # another grader made it first
+                if not _root_folder(target):
+                    raise
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
+    os.utime(target)  # in use: kept
+    _prune_shared(folder, keep=target)
+    return target
+
+
+def _root_folder(path: str) -> bool:
+    """Whether ``path`` is a folder (not a link) of root's that only root may write."""
+    try:
+        info = os.lstat(path)
+    except OSError:
+        return False
+    return stat.S_ISDIR(info.st_mode) and info.st_uid == 0 and not info.st_mode & 0o022
+
+
+def _prune_shared(folder: str, keep: str) -> None:
+    now = time.time()
+    try:
+        names = [name for name in os.listdir(folder) if name.startswith(SHARED_RUNTIME)]
+    except OSError:
+        return
+    for name in names:
+        path = os.path.join(folder, name)
+        try:
+            unused = now - os.lstat(path).st_mtime
+        except OSError:
+            continue
+        if path != keep and unused > SHARED_RUNTIME_KEPT_S:
+            shutil.rmtree(path, ignore_errors=True)
 
 
 def _worker_environment(slot: Slot) -> dict:
@@ -126,7 +240,7 @@ class Worker:
                 readable_folder(os.path.join(self.slot.folder, "agent"))
                 self.agent_dir = os.path.join(self.slot.folder, "agent", name)
                 self.slot.skipped = copy_submission(self.original_dir, self.agent_dir)
-                self.framework = framework_copy(os.path.join(self.slot.folder, RUNTIME))
+                self.framework = self._framework_for(self.slot)
             except BaseException:
                 self.slot.close()
                 raise
@@ -141,11 +255,21 @@ class Worker:
         self.enforced: set[str] | None = None  # what the last worker said it enforces
         self.loading = None  # the agent file the worker said it is loading, if any
 
+    @staticmethod
+    def _framework_for(slot: Slot) -> str:
+        """Where the slot's worker imports the framework from: the shared copy for a
+        private slot on Linux (reached through a descriptor), else a copy of its own
+        in the slot's folder."""
+        if slot.private and slot.lock_folder and os.path.isdir("/proc/self/fd"):
+            return shared_framework(slot.lock_folder)
+        return framework_copy(os.path.join(slot.folder, RUNTIME))
+
     def _start(self) -> None:
         settings = self.limits.settings()
         settings["user"] = self.user
+        settings["site"] = list(site_folders())
         settings.update(self.platform.worker_settings)
-        arguments = [sys.executable, "-I", "-c", _BOOT, self.framework, self.agent_dir]
+        arguments = [sys.executable, "-I", "-S", "-c", _BOOT, self.framework, self.agent_dir]
         arguments.append(json.dumps(settings))
         options: dict[str, Any] = {}
         if self.platform.process_groups:

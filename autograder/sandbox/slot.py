@@ -49,6 +49,7 @@ class Slot:
     folder: str  # root's, group gid, 0750
     private: bool  # a user of its own (False: the shared ``nobody``)
     skipped: list[str] = field(default_factory=list)  # what the submission's copy left out
+    lock_folder: str = ""  # root's alone, where a private slot's lock lives
     _lock: int | None = None
     _lock_path: str = ""
 
@@ -74,6 +75,7 @@ def take(fallback_user: str = "nobody") -> Slot | None:
     if private is not None:
         uid, lock_path, lock = private
         gid = uid
+        lock_folder = os.path.dirname(lock_path)
     else:
         import pwd
 
@@ -82,13 +84,22 @@ def take(fallback_user: str = "nobody") -> Slot | None:
         except KeyError:
             return None
         uid, gid, lock_path, lock = entry.pw_uid, entry.pw_gid, "", None
+        lock_folder = ""
     folder = tempfile.mkdtemp(prefix=f"{PREFIX}{uid}-")
     os.chown(folder, 0, gid)
     os.chmod(folder, 0o750)
     tmp = os.path.join(folder, "tmp")
     os.mkdir(tmp, 0o700)
     os.chown(tmp, uid, gid)
-    return Slot(uid, gid, folder, private=private is not None, _lock=lock, _lock_path=lock_path)
+    return Slot(
+        uid,
+        gid,
+        folder,
+        private=private is not None,
+        lock_folder=lock_folder,
+        _lock=lock,
+        _lock_path=lock_path,
+    )
 
 
 def _take_private():
