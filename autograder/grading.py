@@ -33,6 +33,7 @@ from environments import python2
 # Worker errors that mean the test ran out of time (wall clock or CPU).
 OUT_OF_TIME = ("timeout", "cpu_limit")
 TEXT_LIMIT = 2000  # characters of an error message or traceback kept from the worker
+SMALL_GRADE = 4  # tests: a grade of no more checks its few answers without jsonschema-rs
 
 
 @dataclass
@@ -102,7 +103,6 @@ class Session:
     ):
         self.options = options
         self.worker = worker or Worker(options.agent_dir, options.limits)
-        schema.prepare()  # while the worker starts
         self.current: TestCase | None = None
         self.output = ""  # what agent code printed during the current test
         self.budget = budget
@@ -439,6 +439,8 @@ def grade(
     if options.total_timeout_s is not None:
         budget = RunBudget(options.total_timeout_s, options.started)
     session = Session(options, budget, getattr(observer, "progress", None), worker)
+    if sum(len(question.tests) for question in questions) > SMALL_GRADE:
+        schema.prepare()  # the compiled validator, loaded while the worker starts
     try:
         results = _grade_all(questions, session, on_question, observer)
         note = session.worker.note()

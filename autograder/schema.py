@@ -92,6 +92,28 @@ def prepare() -> None:
     _rs()
 
 
+# Below this many items (values, lists and objects) our validator checks a document in
+# well under a millisecond, while loading the compiled one costs a grader about 20 ms
+# (the library imports email, socket, datetime, decimal): a grade of a few small answers
+# never loads it. The verdict is ours either way (see the module's docstring).
+SMALL_DOCUMENT = 300
+
+
+def _small(document, limit: int = SMALL_DOCUMENT) -> bool:
+    """Whether ``document`` holds at most ``limit`` items (stops counting past it)."""
+    stack, count = [document], 0
+    while stack:
+        value = stack.pop()
+        count += 1
+        if count > limit:
+            return False
+        if isinstance(value, dict):
+            stack.extend(value.values())
+        elif isinstance(value, list):
+            stack.extend(value)
+    return True
+
+
 def _accepted(document, key: str, schema: dict, published: bool) -> bool:
     """True when the compiled validator of ``schema`` accepts ``document``; False when it
     refuses it, is not installed or fails (our validator then decides)."""
@@ -139,9 +161,10 @@ def is_valid(document, schema_name: str, library: bool = True) -> bool:
 
 def problem(document, schema: dict) -> str | None:
     """Where and how ``document`` breaks ``schema`` (a schema given as a dict), or None."""
-    key = json.dumps(schema, sort_keys=True)
-    if _accepted(document, key, schema, published=False):
-        return None
+    if _library or not _small(document):
+        key = json.dumps(schema, sort_keys=True)
+        if _accepted(document, key, schema, published=False):
+            return None
     try:
         _check(document, schema, schema, "")
     except SchemaViolation as violation:

@@ -93,7 +93,13 @@ _IDIOMS = (
         False,
     ),
 )
-_COMPILED = tuple((re.compile(pattern), sentence, syntax) for pattern, sentence, syntax in _IDIOMS)
+_COMPILED: list = []  # the patterns compiled, at the first hint asked for (not at import)
+
+
+def _compiled() -> list:
+    if not _COMPILED:
+        _COMPILED.extend((re.compile(p), sentence, syntax) for p, sentence, syntax in _IDIOMS)
+    return _COMPILED
 
 
 def hint(text: str, line: str = "") -> str | None:
@@ -104,7 +110,7 @@ def hint(text: str, line: str = "") -> str | None:
     syntax error included); ``line`` is that line when it comes apart."""
     syntax_error = "SyntaxError" in text
     where = f"{text}\n{line}"
-    for pattern, sentence, syntax in _COMPILED:
+    for pattern, sentence, syntax in _compiled():
         if (syntax_error or not syntax) and pattern.search(where):
             if sentence.startswith(_MAYBE):
                 return "if this file was written for Python 2: " + sentence[1:]

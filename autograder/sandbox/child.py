@@ -13,7 +13,6 @@ import json
 import os
 import sys
 import time
-import traceback
 
 from autograder.errors import StudentError
 from autograder.sandbox import channel, isolation
@@ -205,7 +204,7 @@ def _give_up_root(user) -> None:
     from environments import classic
 
     reached = _reach_through_descriptors()
-    classic.install()
+    classic.install(eager=not reached)  # reached: each is imported when agent code asks
     if not reached:
         import importlib
 
@@ -493,6 +492,8 @@ def _framework_fault(error: BaseException | None, agent_dir: str) -> bool:
     (a method it lacks, an answer of the wrong shape), so it is the agent's."""
     if not isinstance(error, Exception) or isinstance(error, _AGENT_CAUSED):
         return False
+    import traceback
+
     agent = os.path.normcase(os.path.abspath(agent_dir)) + os.sep
     trusted = _trusted_folders(agent_dir)
     seen = 0
@@ -524,6 +525,8 @@ def _trusted_folders(agent_dir: str) -> tuple[str, ...]:
 
 
 def _framework_message(error: BaseException, during: str) -> str:
+    import traceback
+
     frames = traceback.extract_tb(error.__traceback__)[-3:]
     where = "; ".join(f"{os.path.basename(f.filename)}:{f.lineno} in {f.name}" for f in frames)
     message = f"{_bounded(type(error).__name__, 100)}: {_safe_str(error)}"
@@ -539,6 +542,8 @@ def _student_where(filename: str, lineno: int | None, agent_dir: str) -> str:
 
 def _student_frames(error: BaseException, agent_dir: str) -> str:
     """The traceback of ``error`` trimmed to the frames in the agent's own files."""
+    import traceback
+
     lines = []
     prefix = os.path.normcase(os.path.abspath(agent_dir)) + os.sep
     for frame in traceback.extract_tb(error.__traceback__):

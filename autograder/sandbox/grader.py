@@ -20,13 +20,16 @@ import sys
 import tempfile
 import threading
 import time
-from typing import IO, Any
 
 from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import Limits
 from autograder.sandbox.slot import Slot, copy_submission, readable_folder
 from autograder.sandbox.slot import take as take_slot
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing before the worker starts
+if TYPE_CHECKING:
+    from typing import IO, Any
 
 START_TIMEOUT_S = 60.0  # for a new worker to say hello (outside any test's time limit)
 
@@ -538,11 +541,13 @@ class Worker:
 
     def stop(self) -> None:
         process, self.process = self.process, None
+        private = self.slot is not None and self.slot.private
         if process is not None and process.poll() is None:
-            if self.platform.process_groups:  # before the worker dies and they lose it
+            if self.platform.process_groups and not private:  # before they are lost
                 isolation.stop_strays(process.pid)
             _kill(process, self.platform)
-        if self.slot is not None and self.slot.private:  # all of its user's, wherever
+        if private:  # all of its user's processes, wherever they are (strays included)
+            assert self.slot is not None
             isolation.stop_user(self.slot.uid)
         job, self._job = self._job, None
         if job is not None:  # pragma: no cover - Windows only
@@ -558,10 +563,10 @@ class Worker:
 
     def close(self) -> None:
         """Stop the worker and end its slot (processes, files, folder, user id)."""
-        self.stop()
+        self.stop()  # a private slot's processes too, all of them
         slot, self.slot = self.slot, None
         if slot is not None:
-            slot.close()
+            slot.close(stopped=True)
 
     def __enter__(self):
         return self

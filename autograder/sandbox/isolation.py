@@ -18,12 +18,12 @@ stand-in for kernel32), ``msvcrt.setmode`` and ``CREATE_NEW_PROCESS_GROUP``.
 
 from __future__ import annotations
 
-import ctypes
 import os
-import subprocess
 import sys
 import time
-from dataclasses import dataclass
+
+# ctypes (Windows' job objects, Linux's prctl) and subprocess (macOS's ps) are imported
+# where they are used: a worker and a grader on Linux start faster without them.
 
 PORTABLE_ENV = "RLGRADE_PORTABLE_WORKER"
 
@@ -39,13 +39,28 @@ NO_MEMORY_LIMIT = "no memory limit asked for"
 WATCHED_MEMORY = "watched memory"
 
 
-@dataclass(frozen=True)
 class Platform:
-    """What the grader may try here (the worker reports what actually took)."""
+    """What the grader may try here (the worker reports what actually took). (A plain
+    class: a dataclass would cost a worker's start the import of inspect.)"""
 
-    portable: bool  # behave as on Windows without a job object (for tests)
-    process_groups: bool  # start the worker in a session of its own; kill the group
-    job_objects: bool  # Windows: a job object per worker
+    __slots__ = ("portable", "process_groups", "job_objects")
+
+    def __init__(self, portable: bool, process_groups: bool, job_objects: bool):
+        self.portable = portable  # behave as on Windows without a job object (for tests)
+        self.process_groups = process_groups  # a session of its own; kill the group
+        self.job_objects = job_objects  # Windows: a job object per worker
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Platform):
+            return NotImplemented
+        return all(getattr(self, name) == getattr(other, name) for name in self.__slots__)
+
+    def __hash__(self) -> int:
+        return hash(tuple(getattr(self, name) for name in self.__slots__))
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{name}={getattr(self, name)!r}" for name in self.__slots__)
+        return f"Platform({fields})"
 
     @property
     def worker_settings(self) -> dict:
@@ -108,6 +123,8 @@ def become_subreaper() -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:
+        import ctypes
+
         libc = ctypes.CDLL(None, use_errno=True)
         return libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
     except (OSError, AttributeError):
@@ -120,6 +137,8 @@ def die_with_parent() -> bool:
     if not sys.platform.startswith("linux"):
         return False
     try:
+        import ctypes
+
         libc = ctypes.CDLL(None, use_errno=True)
         return libc.prctl(1, 9, 0, 0, 0) == 0  # PR_SET_PDEATHSIG, SIGKILL
     except (OSError, AttributeError):
@@ -146,6 +165,8 @@ def _process_table():
                 continue  # it ended while we looked
         return table
     if sys.platform == "darwin":  # pragma: no cover - macOS
+        import subprocess
+
         try:
             out = subprocess.run(
                 ["ps", "-axo", "pid=,ppid=,pgid=,stat="],
@@ -300,6 +321,8 @@ def _linux_resident(pid: int):
 
 
 def _ps_resident(pid: int):  # pragma: no cover - macOS
+    import subprocess
+
     try:
         out = subprocess.run(
             ["ps", "-o", "rss=", "-p", str(pid)], capture_output=True, text=True, timeout=2
@@ -311,44 +334,62 @@ def _ps_resident(pid: int):  # pragma: no cover - macOS
 
 # ----------------------------------------------------------------------------------
 # Windows job objects (ctypes; the layouts are checked against the documented sizes).
+# The structures are made at first use (``_BasicLimits`` and the others are module
+# attributes all the same, through ``__getattr__``).
 # ----------------------------------------------------------------------------------
-class _BasicLimits(ctypes.Structure):
-    _fields_ = [
-        ("PerProcessUserTimeLimit", ctypes.c_int64),
-        ("PerJobUserTimeLimit", ctypes.c_int64),
-        ("LimitFlags", ctypes.c_uint32),
-        ("MinimumWorkingSetSize", ctypes.c_size_t),
-        ("MaximumWorkingSetSize", ctypes.c_size_t),
-        ("ActiveProcessLimit", ctypes.c_uint32),
-        ("Affinity", ctypes.c_size_t),
-        ("PriorityClass", ctypes.c_uint32),
-        ("SchedulingClass", ctypes.c_uint32),
-    ]
+_STRUCTURES: dict = {}
 
 
-class _IoCounters(ctypes.Structure):
-    _fields_ = [
-        (name, ctypes.c_uint64)
-        for name in (
-            "ReadOperationCount",
-            "WriteOperationCount",
-            "OtherOperationCount",
-            "ReadTransferCount",
-            "WriteTransferCount",
-            "OtherTransferCount",
+def _structures() -> dict:
+    if not _STRUCTURES:
+        import ctypes
+
+        class _BasicLimits(ctypes.Structure):
+            _fields_ = [
+                ("PerProcessUserTimeLimit", ctypes.c_int64),
+                ("PerJobUserTimeLimit", ctypes.c_int64),
+                ("LimitFlags", ctypes.c_uint32),
+                ("MinimumWorkingSetSize", ctypes.c_size_t),
+                ("MaximumWorkingSetSize", ctypes.c_size_t),
+                ("ActiveProcessLimit", ctypes.c_uint32),
+                ("Affinity", ctypes.c_size_t),
+                ("PriorityClass", ctypes.c_uint32),
+                ("SchedulingClass", ctypes.c_uint32),
+            ]
+
+        class _IoCounters(ctypes.Structure):
+            _fields_ = [
+                (name, ctypes.c_uint64)
+                for name in (
+                    "ReadOperationCount",
+                    "WriteOperationCount",
+                    "OtherOperationCount",
+                    "ReadTransferCount",
+                    "WriteTransferCount",
+                    "OtherTransferCount",
+                )
+            ]
+
+        class _ExtendedLimits(ctypes.Structure):
+            _fields_ = [
+                ("BasicLimitInformation", _BasicLimits),
+                ("IoInfo", _IoCounters),
+                ("ProcessMemoryLimit", ctypes.c_size_t),
+                ("JobMemoryLimit", ctypes.c_size_t),
+                ("PeakProcessMemoryUsed", ctypes.c_size_t),
+                ("PeakJobMemoryUsed", ctypes.c_size_t),
+            ]
+
+        _STRUCTURES.update(
+            _BasicLimits=_BasicLimits, _IoCounters=_IoCounters, _ExtendedLimits=_ExtendedLimits
         )
-    ]
+    return _STRUCTURES
 
 
-class _ExtendedLimits(ctypes.Structure):
-    _fields_ = [
-        ("BasicLimitInformation", _BasicLimits),
-        ("IoInfo", _IoCounters),
-        ("ProcessMemoryLimit", ctypes.c_size_t),
-        ("JobMemoryLimit", ctypes.c_size_t),
-        ("PeakProcessMemoryUsed", ctypes.c_size_t),
-        ("PeakJobMemoryUsed", ctypes.c_size_t),
-    ]
+def __getattr__(name: str):
+    if name in ("_BasicLimits", "_IoCounters", "_ExtendedLimits"):
+        return _structures()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 JOB_OBJECT_LIMIT_ACTIVE_PROCESS = 0x0008
@@ -395,7 +436,9 @@ def windows_job(pid: int, memory_mb: int, processes: int, kernel32=None):
 
 
 def _limit_and_assign(kernel32, job, pid: int, memory_mb: int, processes: int) -> bool:
-    limits = _ExtendedLimits()
+    import ctypes
+
+    limits = _structures()["_ExtendedLimits"]()
     flags = JOB_OBJECT_LIMIT_KILL_ON_JOB_CLOSE
     if processes:
         flags |= JOB_OBJECT_LIMIT_ACTIVE_PROCESS
@@ -418,6 +461,7 @@ def _limit_and_assign(kernel32, job, pid: int, memory_mb: int, processes: int) -
 
 
 def _kernel32():  # pragma: no cover - Windows only
+    import ctypes
     from ctypes import wintypes
 
     kernel32 = ctypes.WinDLL("kernel32", use_last_error=True)

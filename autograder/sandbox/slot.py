@@ -26,7 +26,6 @@ import shutil
 import stat
 import sys
 import tempfile
-from dataclasses import dataclass, field
 
 # User ids tried, in order: a block far above any real user's, where the user namespace
 # maps it, else one below the systemd dynamic users (61184-65519) for 16-bit maps.
@@ -42,26 +41,39 @@ MAX_DEPTH = 8
 SKIPPED_NAMES = ("__pycache__",)
 
 
-@dataclass
 class Slot:
-    uid: int
-    gid: int
-    folder: str  # root's, group gid, 0750
-    private: bool  # a user of its own (False: the shared ``nobody``)
-    skipped: list[str] = field(default_factory=list)  # what the submission's copy left out
-    lock_folder: str = ""  # root's alone, where a private slot's lock lives
-    _lock: int | None = None
-    _lock_path: str = ""
+    """A worker's user and folder. (A plain class: a dataclass would cost the grader's
+    start, before its worker starts, the import of inspect.)"""
+
+    def __init__(
+        self,
+        uid: int,
+        gid: int,
+        folder: str,
+        private: bool,
+        lock_folder: str = "",
+        _lock: int | None = None,
+        _lock_path: str = "",
+    ):
+        self.uid = uid
+        self.gid = gid
+        self.folder = folder  # root's, group gid, 0750
+        self.private = private  # a user of its own (False: the shared ``nobody``)
+        self.skipped: list[str] = []  # what the submission's copy left out
+        self.lock_folder = lock_folder  # root's alone, where a private slot's lock lives
+        self._lock = _lock
+        self._lock_path = _lock_path
 
     @property
     def tmp(self) -> str:
         return os.path.join(self.folder, "tmp")
 
-    def close(self) -> None:
-        """End everything of this slot: its processes (a private user's, all of them),
-        its files in the temporary folders, its folder; then free the user id."""
+    def close(self, stopped: bool = False) -> None:
+        """End everything of this slot: its processes (a private user's, all of them;
+        ``stopped``: the caller has just stopped them), its files in the temporary
+        folders, its folder; then free the user id."""
         if self.private:
-            clean_user(self.uid)
+            clean_user(self.uid, stopped=stopped)
         shutil.rmtree(self.folder, ignore_errors=True)
         lock, self._lock = self._lock, None
         if lock is not None:
@@ -113,15 +125,31 @@ def _take_private():
         if tries >= 200:
             return None
         path = os.path.join(folder, str(uid))
+        fresh = _create_new(path)
         lock = _lock(path, create=True)
         if lock is None:
             continue
         if _known_id(uid):
             _unlock(path, lock)
             continue
-        clean_user(uid)  # what a grader that died holding it left behind
+        if not fresh:  # a lock file left: its grader may have died and left processes
+            clean_user(uid)
         return uid, path, lock
     return None
+
+
+def _create_new(path: str) -> bool:
+    """Whether ``path`` did not exist and is now created, empty. A holder cleans its user's
+    processes and files before it removes its lock file, and a grader that dies leaves
+    its file behind, so a user id whose file did not exist has nothing left to clean
+    (that cleaning, a look at every process and temporary folder, costs a grade's start
+    several milliseconds)."""
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        os.close(os.open(path, flags, 0o600))
+    except OSError:
+        return False
+    return True
 
 
 def _lock(path: str, create: bool) -> int | None:
@@ -252,12 +280,13 @@ def _slot_folders() -> set[int]:
     return found
 
 
-def clean_user(uid: int) -> int:
-    """Kill every process of ``uid`` and remove what it left in the temporary folders
-    (and slot folders named after it); the number of processes killed."""
+def clean_user(uid: int, stopped: bool = False) -> int:
+    """Kill every process of ``uid`` (``stopped``: the caller just did) and remove what it
+    left in the temporary folders (and slot folders named after it); the number of
+    processes killed."""
     from autograder.sandbox import isolation
 
-    killed = isolation.stop_user(uid)
+    killed = 0 if stopped else isolation.stop_user(uid)
     remove_files_of(uid)
     for entry in _scan(tempfile.gettempdir()):
         if entry.name.startswith(f"{PREFIX}{uid}-"):

@@ -29,16 +29,54 @@ SHORT_NAMES = (
 )
 
 
-def install() -> None:
-    """Make the classic short names resolve to the trusted modules of this package."""
+class _ShortNames:
+    """The import system's first finder: a classic short name (``util``, ``mdp``...) is
+    this package's module, imported when agent code first asks for it (Pac-Man's engine
+    costs a gridworld test nothing) and then kept in ``sys.modules`` under both names.
+    Being first, it answers before any folder on ``sys.path`` is looked at."""
+
+    @staticmethod
+    def find_spec(name, path=None, target=None):
+        if path is not None or name not in SHORT_NAMES:
+            return None
+        import importlib.util
+
+        return importlib.util.spec_from_loader(name, _ShortNames)
+
+    @staticmethod
+    def create_module(spec):
+        return importlib.import_module(f"{__name__}.{spec.name}")
+
+    @staticmethod
+    def exec_module(module):
+        pass  # imported (and run) under its own name by create_module
+
+
+def install(eager: bool = False) -> None:
+    """Make the classic short names resolve to the trusted modules of this package: those
+    already imported at once, the others when first imported (``eager``: all now)."""
+    if not any(finder is _ShortNames for finder in sys.meta_path):
+        sys.meta_path.insert(0, _ShortNames)
+    elif sys.meta_path[0] is not _ShortNames:
+        sys.meta_path.remove(_ShortNames)
+        sys.meta_path.insert(0, _ShortNames)
     for name in SHORT_NAMES:
-        module = importlib.import_module(f"{__name__}.{name}")
-        sys.modules[name] = module
+        full = f"{__name__}.{name}"
+        if eager:
+            importlib.import_module(full)
+        module = sys.modules.get(full)
+        if module is not None:
+            sys.modules[name] = module
+        elif getattr(sys.modules.get(name), "__name__", full) != full:
+            del sys.modules[name]  # someone else's module of that name: never agent code's
 
 
 def installed() -> bool:
-    """True when every short name already resolves to this package's module."""
+    """True when every short name resolves to this package's module (now or when first
+    imported)."""
+    if not sys.meta_path or sys.meta_path[0] is not _ShortNames:
+        return False
     return all(
-        getattr(sys.modules.get(name), "__name__", None) == f"{__name__}.{name}"
+        getattr(sys.modules.get(name), "__name__", f"{__name__}.{name}") == f"{__name__}.{name}"
         for name in SHORT_NAMES
     )

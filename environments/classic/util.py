@@ -7,9 +7,10 @@ The names here (``Counter``, ``flipCoin``, ``raiseNotDefined``, ``lookup``,
 from __future__ import annotations
 
 import heapq
-import inspect
 import os
 import random
+import sys
+import types
 
 
 class NotDefinedError(NotImplementedError):
@@ -34,7 +35,7 @@ def raiseNotDefined():
     :class:`NotDefinedError`, so the grader can report which method is missing and go
     on grading everything else.
     """
-    frame = inspect.currentframe().f_back
+    frame = sys._getframe(1)  # the unfinished method's frame
     code = frame.f_code
     method = code.co_name
     owner = frame.f_locals.get("self")
@@ -201,7 +202,7 @@ def lookup(name, namespace):
     found = [
         getattr(value, name)
         for value in namespace.values()
-        if inspect.ismodule(value) and hasattr(value, name)
+        if isinstance(value, types.ModuleType) and hasattr(value, name)
     ]
     if len(found) == 1:
         return found[0]
@@ -275,3 +276,13 @@ class PriorityQueue:
                 heapq.heapify(self.heap)
                 return
         self.push(item, priority)
+
+
+def __getattr__(name: str):
+    # The classic util imported inspect; agent code that reached it as util.inspect still
+    # can (imported when asked for: it costs a worker's start about 10 ms).
+    if name == "inspect":
+        import inspect
+
+        return inspect
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
