@@ -32,15 +32,16 @@ from environments.pacman import layout, learning
 
 TEST_SEED_OFFSET = 10_000
 SETUPS = {
-    # name: (layout, class, agent arguments, training games, test games, threshold)
-    "tabular": ("smallGrid", "PacmanQAgent", {}, 2000, 100, 70),
+    # name: (layout, class, agent arguments, training games, test games, stored test whose
+    # min_wins is the bar)
+    "tabular": ("smallGrid", "PacmanQAgent", {}, 2000, 100, "q15/01-smallGrid.json"),
     "approximate": (
         "mediumGrid",
         "ApproximateQAgent",
         {"extractor": "SimpleExtractor"},
         50,
         100,
-        90,
+        "q16/03-live-mediumGrid.json",
     ),
 }
 
@@ -124,7 +125,8 @@ def report(path: str, setup: str) -> None:
         return
     with open(path, encoding="utf-8") as handle:
         rows = [json.loads(line) for line in handle]
-    threshold = SETUPS[setup][5]
+    with open(os.path.join(ROOT, "test_cases", SETUPS[setup][5]), encoding="utf-8") as f:
+        threshold = json.load(f)["min_wins"]
     print(
         f"{setup} ({SETUPS[setup][0]}, {SETUPS[setup][3]} training + {SETUPS[setup][4]} test games)"
     )
