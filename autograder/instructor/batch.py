@@ -1,8 +1,13 @@
 """``python -m autograder batch SUBMISSIONS --csv grades.csv``: grade a class.
 
-Every submission (a folder or a zip) is graded in its own grader process, several at once
-with ``-j``, and gets one CSV row as soon as it is graded; a second run skips the rows
-already written.
+Every submission (a folder or a zip) is graded by a grader process, several at once with
+``-j``, and gets one CSV row as soon as it is graded; a second run skips the rows
+already written. Each of the ``-j`` slots keeps one grader process (:class:`Server`) for
+the submissions it grades one after the other: the grader's start (the interpreter, its
+modules, numpy and pymunk where the grader replays a crawler) is paid once per slot,
+while every submission still gets a worker process of its own, with its own user and
+folder, as a grade from the command line does. A grader process that outlives a
+submission's ``--timeout`` is killed and replaced.
 """
 
 from __future__ import annotations
@@ -10,6 +15,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import queue
 import subprocess
 import sys
 import tempfile
@@ -46,15 +52,20 @@ def budget_within(timeout: float) -> float:
     return max(1.0, timeout - max(10.0, 0.05 * timeout))
 
 
+_SLOT = threading.local()  # .server: the grader process of the batch slot of this thread
+
+
 def grade_folder(project: str, student_dir: str, extra=(), timeout: float = 900) -> dict:
-    """Grade ``student_dir`` with the grader of ``project``, in a fresh process that
-    stops grading before ``timeout`` (what is left is marked not graded in its report)
-    and is killed at ``timeout`` if it has not ended by then."""
+    """Grade ``student_dir`` with the grader of ``project``: in a fresh process, or in the
+    grader process this thread's batch slot keeps (a :class:`Server`), either way a grade
+    that stops before ``timeout`` (what is left is marked not graded in its report) and
+    is killed at ``timeout`` if it has not ended by then."""
+    server = getattr(_SLOT, "server", None)
+    if server is not None and server.project != project:
+        server = None
     with tempfile.TemporaryDirectory() as scratch:
         report = os.path.join(scratch, "report.json")
-        command = [
-            sys.executable,
-            os.path.join(project, "autograder.py"),
+        arguments = [
             "--student-dir",
             student_dir,
             "--json",
@@ -65,15 +76,130 @@ def grade_folder(project: str, student_dir: str, extra=(), timeout: float = 900)
             f"{budget_within(timeout):g}",
             *extra,
         ]
-        result = subprocess.run(
-            command, cwd=project, capture_output=True, text=True, timeout=timeout
-        )
+        if server is not None:
+            code, stderr = server.grade(arguments, timeout)
+        else:
+            command = [sys.executable, os.path.join(project, "autograder.py"), *arguments]
+            result = subprocess.run(
+                command, cwd=project, capture_output=True, text=True, timeout=timeout
+            )
+            code, stderr = result.returncode, result.stderr
         # Exit 2 with a report: graded, but some test was not (a grader error).
-        if result.returncode not in (0, 1, 2) or not os.path.exists(report):
-            reason = (result.stderr.strip().splitlines() or ["no report"])[-1]
+        if code not in (0, 1, 2) or not os.path.exists(report):
+            reason = (stderr.strip().splitlines() or ["no report"])[-1]
             raise GraderError(f"grading failed: {reason}", shown(student_dir))
         with open(report, encoding="utf-8") as handle:
             return json.load(handle)
+
+
+_SERVE = (
+    "import sys; sys.path.insert(0, sys.argv[1]); "
+    "from autograder.instructor.batch import serve; sys.exit(serve())"
+)
+
+
+class Server:
+    """One grader process kept for a batch slot: it grades submission after submission,
+    each as ``python autograder.py ARGUMENTS`` would (:func:`serve`), so each gets a
+    worker, a user and a folder of its own. The grader's own start is paid once."""
+
+    def __init__(self, project: str = ROOT):
+        self.project = project
+        self.process: subprocess.Popen | None = None
+        self._replies: queue.Queue = queue.Queue()
+
+    def _start(self) -> subprocess.Popen:
+        process = subprocess.Popen(
+            [sys.executable, "-c", _SERVE, self.project],
+            cwd=self.project,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            encoding="utf-8",
+        )
+        replies: queue.Queue = queue.Queue()
+
+        def read(stream=process.stdout) -> None:
+            for line in stream:
+                replies.put(line)
+            replies.put(None)
+
+        threading.Thread(target=read, daemon=True).start()
+        self.process, self._replies = process, replies
+        return process
+
+    def grade(self, arguments: list[str], timeout: float) -> tuple[int, str]:
+        """``(exit code, stderr)`` of grading with ``arguments``; raises
+        subprocess.TimeoutExpired (the process killed) after ``timeout`` seconds."""
+        process = self.process
+        if process is None or process.poll() is not None:
+            process = self._start()
+        assert process.stdin is not None
+        try:
+            process.stdin.write(json.dumps({"argv": arguments}) + "\n")
+            process.stdin.flush()
+        except OSError:
+            self.close()
+            return 3, "the batch's grader process ended"
+        try:
+            line = self._replies.get(timeout=timeout)
+        except queue.Empty:
+            self.close()
+            raise subprocess.TimeoutExpired(arguments, timeout) from None
+        if line is None:
+            self.close()
+            return 3, "the batch's grader process ended"
+        reply = json.loads(line)
+        return int(reply["code"]), str(reply["stderr"])
+
+    def close(self) -> None:
+        process, self.process = self.process, None
+        if process is None:
+            return
+        if process.poll() is None:
+            process.kill()
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:  # pragma: no cover
+            pass
+        for stream in (process.stdin, process.stdout):
+            try:
+                if stream is not None:
+                    stream.close()
+            except OSError:
+                pass
+
+
+def serve() -> int:
+    """A :class:`Server`'s process: reads ``{"argv": [...]}`` lines, grades each with the
+    command line's own code (its text report and messages kept apart, never mixed with
+    the replies), and answers ``{"code", "stderr"}`` (stderr's last 4,000 characters)."""
+    import io
+    import traceback
+
+    from autograder import cli
+
+    replies = os.fdopen(os.dup(sys.stdout.fileno()), "w", encoding="utf-8")
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())  # nothing else can write into the replies
+    os.close(devnull)
+    for line in sys.stdin:
+        request = json.loads(line)
+        out, err = io.StringIO(), io.StringIO()
+        sys.stdout, sys.stderr = out, err
+        try:
+            code = cli.main(list(request["argv"]))
+        except SystemExit as done:  # argparse's errors
+            code = done.code if isinstance(done.code, int) else 2
+        except BaseException:  # the grader's own failure: this submission's row says so
+            code = 3
+            err.write(traceback.format_exc())
+        finally:
+            sys.stdout, sys.stderr = sys.__stdout__, sys.__stderr__
+        replies.write(json.dumps({"code": code, "stderr": err.getvalue()[-4000:]}) + "\n")
+        replies.flush()
+    return 0
 
 
 def submissions_in(folder: str) -> list[tuple[str, str]]:
@@ -230,11 +356,20 @@ def batch(
         writer = csv.writer(handle)
         if new_file:
             writer.writerow(header)
+        servers: queue.Queue = queue.Queue()  # a grader process per slot, kept
+        for _ in range(max(1, jobs)):
+            servers.put(Server())
+
+        def graded(identifier: str, path: str) -> dict:
+            _SLOT.server = servers.get()
+            try:
+                return grade_submission(identifier, path, questions, timeout, course_file)
+            finally:
+                servers.put(_SLOT.server)
+                _SLOT.server = None
+
         with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            futures = [
-                pool.submit(grade_submission, i, p, questions, timeout, course_file)
-                for i, p in todo
-            ]
+            futures = [pool.submit(graded, i, p) for i, p in todo]
             for future in as_completed(futures):
                 row = future.result()
                 if row["status"].startswith("error"):
@@ -252,6 +387,8 @@ def batch(
                     )
                     handle.flush()
                     progress.step(row["id"])
+        while not servers.empty():
+            servers.get().close()
     progress.close()
     print(f"graded {plural(len(todo), 'submission')} ({len(done)} already in {shown(csv_path)})")
     if errors:
