@@ -103,19 +103,63 @@ def reference_vi():
     ).ValueIterationAgent
 
 
-@pytest.fixture(scope="session")
-def package(tmp_path_factory):
-    """The Gradescope package (``gradescope autograder.zip``), built once."""
+def _gradescope_package(tmp_path_factory, *args):
     folder = tmp_path_factory.mktemp("gradescope")
     archive = folder / "autograder.zip"
     result = subprocess.run(
-        [sys.executable, "-m", "autograder", "gradescope", str(archive)],
+        [sys.executable, "-m", "autograder", "gradescope", str(archive), *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
     )
     assert result.returncode == 0, result.stderr
     return archive
+
+
+@pytest.fixture(scope="session")
+def package(tmp_path_factory):
+    """The Gradescope package (``gradescope autograder.zip``), built once."""
+    return _gradescope_package(tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def small_package(tmp_path_factory):
+    """A Gradescope package of q1 and q12 (8 points): value iteration and a passive
+    question, neither built on another, so both agent files are loaded whatever they do.
+    For submissions that score 0: each grade makes hidden tests of two questions, not
+    of all sixteen (5 s of CPU time)."""
+    return _gradescope_package(tmp_path_factory, "-q", "q1,q12")
+
+
+# -- the long tests first -----------------------------------------------------------------
+# pytest-xdist's worksteal (what --self-test runs) hands each of N workers a contiguous
+# 1/N of the tests, and idle workers later steal from the end of the others' queues. A
+# test of a minute at the end of a queue is run last, alone, while the other cores wait;
+# so the tests marked ``long`` are spread over the N shares, at the start of each (with
+# --dist load, which hands tests out from the front, they come early too).
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "long: a test of tens of seconds; started first, so that no core waits"
+    )
+
+
+def pytest_collection_modifyitems(config, items):
+    workers = getattr(config, "workerinput", {}).get("workercount", 1)
+    long = [item for item in items if item.get_closest_marker("long")]
+    if workers < 2 or not long:
+        return
+    rest = [item for item in items if not item.get_closest_marker("long")]
+    ordered, left = [], len(items)
+    for share in range(workers):
+        size = left // (workers - share)  # as worksteal splits: the rest over who is left
+        left -= size
+        mine = long[share::workers]
+        ordered += mine
+        ordered += rest[: max(0, size - len(mine))]
+        del rest[: max(0, size - len(mine))]
+    items[:] = ordered + rest
 
 
 # -- CPU time per test (--cpu-durations=N) --------------------------------------------------

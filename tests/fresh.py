@@ -14,6 +14,7 @@ import re
 import shutil
 import subprocess
 import sys
+import zipfile
 
 import pytest
 
@@ -103,7 +104,14 @@ def wheelhouse(python: str) -> str:
 
 def offline_pip(folder: str) -> dict:
     """Environment variables that make pip install from ``folder`` alone."""
-    env = {k: v for k, v in os.environ.items() if not k.startswith("PIP_")}
+    # Without PYTHONDONTWRITEBYTECODE (this machine sets it): with PIP_NO_COMPILE, a fresh
+    # venv's numpy, pymunk and matplotlib would otherwise be compiled again by every
+    # process that imports them (the grader, its worker, the maker of hidden tests).
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith("PIP_") and k != "PYTHONDONTWRITEBYTECODE"
+    }
     env.update(
         PIP_NO_INDEX="1",
         PIP_FIND_LINKS=folder,
@@ -116,6 +124,42 @@ def offline_pip(folder: str) -> dict:
 
 
 def venv(python: str, folder) -> str:
-    """A new virtual environment of ``python`` in ``folder``; its interpreter."""
-    subprocess.run([interpreter(python), "-m", "venv", str(folder)], check=True, timeout=120)
-    return os.path.join(str(folder), "bin", "python")
+    """A new virtual environment of ``python`` in ``folder``, holding what ``ensurepip``
+    puts there (pip; setuptools too before 3.12); its interpreter.
+
+    It is made without pip, and the wheels ensurepip bundles are unpacked into its
+    site-packages: the same packages, less the ``pip`` scripts in ``bin/`` (setup.sh and
+    the container recipe run ``python -m pip``), in a tenth of a second where ensurepip,
+    which starts pip to install pip, takes five of CPU time. Where the bundled wheels
+    are not at hand (a Debian Python without them), ensurepip runs."""
+    python_path = interpreter(python)
+    folder = str(folder)
+    bundled = _bundled_wheels(python_path)
+    if not bundled:
+        subprocess.run([python_path, "-m", "venv", folder], check=True, timeout=120)
+        return os.path.join(folder, "bin", "python")
+    subprocess.run([python_path, "-m", "venv", "--without-pip", folder], check=True, timeout=120)
+    site = os.path.join(folder, "lib", f"python{python}", "site-packages")
+    for wheel in bundled:
+        with zipfile.ZipFile(wheel) as archive:
+            archive.extractall(site)
+    return os.path.join(folder, "bin", "python")
+
+
+def _bundled_wheels(python_path: str) -> list[str]:
+    """The wheels ``ensurepip`` of that interpreter installs, when every one of them is
+    plain (no ``.data`` folder, which unpacking alone would not place)."""
+    probe = subprocess.run(
+        [python_path, "-c", "import ensurepip, os; print(os.path.dirname(ensurepip.__file__))"],
+        capture_output=True,
+        text=True,
+    )
+    folder = os.path.join(probe.stdout.strip(), "_bundled")
+    wheels = sorted(glob.glob(os.path.join(folder, "*.whl"))) if probe.returncode == 0 else []
+    if not any(os.path.basename(w).startswith("pip-") for w in wheels):
+        return []
+    for wheel in wheels:
+        with zipfile.ZipFile(wheel) as archive:
+            if any(name.split("/", 1)[0].endswith(".data") for name in archive.namelist()):
+                return []
+    return wheels

@@ -109,6 +109,7 @@ def test_the_reference_answers_pass(reference_answers):
         assert judged(test, answer).passed, kind
 
 
+@pytest.mark.long
 def test_an_answer_without_an_expected_item_fails_naming_it(reference_answers):
     """Drop the first or the last item of any list of the answer: the test fails (a
     missing weight reads as 0, which may be right), and the grader never raises."""
@@ -153,6 +154,7 @@ def test_missing_items_are_named_never_their_expected_values(reference_answers):
 BAD_LEAVES = (None, "x", [], {}, float("nan"), float("inf"), True, 10**30, -1, [[0, 0]])
 
 
+@pytest.mark.long
 def test_any_value_anywhere_in_an_answer_never_makes_the_grader_raise(reference_answers):
     for test, answer in reference_answers.values():
         leaves = list(leaf_paths(answer))

@@ -133,16 +133,16 @@ def test_total_timeout_must_be_a_positive_number(value):
 def test_after_a_time_out_the_questions_other_tests_get_a_short_limit(tmp_path):
     folder = loop_in_value_iteration(tmp_path)
     started = time.perf_counter()
-    result = run_cli("--student-dir", folder, "-q", "q1", "--timeout", "4", "--json", "-")
+    result = run_cli("--student-dir", folder, "-q", "q1", "--timeout", "2", "--json", "-")
     elapsed = time.perf_counter() - started
     assert result.returncode == 1
     tests = json.loads(result.stdout)["questions"][0]["tests"]
-    assert "time limit of 4 s" in tests[0]["message"], tests[0]["message"]
+    assert "time limit of 2 s" in tests[0]["message"], tests[0]["message"]
     for test in tests[1:]:
         assert "time limit of 1 s" in test["message"], test["message"]
         assert "shortened because an earlier test of this question" in test["message"]
-    # 6 x 4 s of CPU time without the short limit; wall-clock guards and restarts besides
-    assert elapsed < budgets.wall_limit(4) + 5 * budgets.wall_limit(1) + 15
+    # 6 x 2 s of CPU time without the short limit; wall-clock guards and restarts besides
+    assert elapsed < budgets.wall_limit(2) + 5 * budgets.wall_limit(1) + 15
 
 
 def test_a_file_that_never_finishes_loading_costs_one_time_limit(tmp_path):
@@ -150,7 +150,7 @@ def test_a_file_that_never_finishes_loading_costs_one_time_limit(tmp_path):
         tmp_path, "valueIterationAgents.py", lambda s: "while True:\n    pass\n" + s
     )
     started = time.perf_counter()
-    result = run_cli("--student-dir", folder, "-q", "q1,q4,q6", "--timeout", "3", "--json", "-")
+    result = run_cli("--student-dir", folder, "-q", "q1,q4,q6", "--timeout", "2", "--json", "-")
     elapsed = time.perf_counter() - started
     report = json.loads(result.stdout)
     by_id = {q["id"]: q for q in report["questions"]}
@@ -158,12 +158,12 @@ def test_a_file_that_never_finishes_loading_costs_one_time_limit(tmp_path):
     assert "while loading valueIterationAgents.py (an endless loop at import?)" in first["message"]
     for test in others:  # not loaded again: no more waiting
         assert (
-            "did not finish loading within the time limit of 3 s in an earlier test"
+            "did not finish loading within the time limit of 2 s in an earlier test"
             in (test["message"])
         )
         assert test["duration_s"] < 2
     assert by_id["q6"]["score"] == by_id["q6"]["max_score"]  # another file: graded
-    assert elapsed < budgets.wall_limit(3) + 20
+    assert elapsed < budgets.wall_limit(2) + 20
 
 
 # -- stored limits -------------------------------------------------------------------------
@@ -181,6 +181,7 @@ def test_every_stored_test_has_a_limit_that_generate_sized():
         assert test.timeout_s == budgets.round_up(test.timeout_s), test.path
 
 
+@pytest.mark.long
 def test_a_correct_agent_ten_times_slower_never_runs_out_of_time(tmp_path):
     """The reference with every call ten times as long (5 to 12 times the CPU time per
     test, the framework's share unchanged) gets full marks within the stored limits,
@@ -200,6 +201,7 @@ def test_a_correct_agent_ten_times_slower_never_runs_out_of_time(tmp_path):
 
 
 # -- a class with hostile submissions ----------------------------------------------------
+@pytest.mark.long
 @posix_only
 def test_a_batch_with_four_hostile_submissions_grades_the_others_as_alone(tmp_path):
     """batch -j 2 over four honest submissions and four hostile ones (an endless loop in

@@ -176,8 +176,10 @@ def test_the_readme_maps_the_classic_years_to_our_questions():
 @posix_only
 @pytest.mark.parametrize("umask", [0o022, 0o077])
 def test_every_output_of_a_grading_run_gets_one_mode(vi_in_place, tmp_path, umask):
-    """--html, --json, --junit, --gradescope and the failure pictures: one mode, what the
-    umask gives a new file (0600 as root, where agent code runs as another user)."""
+    """--html, --json, --junit, --gradescope and the failure picture: one mode, what the
+    umask gives a new file (0600 as root, where agent code runs as another user). One
+    picture (q1's first failure, drawn by default) is written as every other one is;
+    --all-pictures would draw four more at a second of CPU time each."""
     import stat
     import subprocess
     import sys
@@ -186,7 +188,7 @@ def test_every_output_of_a_grading_run_gets_one_mode(vi_in_place, tmp_path, umas
     flags = ["--json", "r.json", "--junit", "r.xml", "--html", "r.html", "--gradescope", "g.json"]
     subprocess.run(
         [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir", vi_in_place]
-        + ["-q", "q1", "--all-pictures", "--feedback-dir", "fb", *flags],
+        + ["-q", "q1", "--feedback-dir", "fb", *flags],
         cwd=tmp_path,
         capture_output=True,
         timeout=120,

@@ -548,7 +548,7 @@ def run_batch(submissions, grades, *args, timeout=300):
 
 
 @root_only
-def test_symlinks_in_a_submission_are_never_followed_as_root(package, tmp_path):
+def test_symlinks_in_a_submission_are_never_followed_as_root(small_package, tmp_path):
     """Finding 1: links to the reference, to /etc/shadow and /proc/self/environ, a loop
     and /dev/zero: left out of the copy (never read as root), every report written."""
     reader = (
@@ -568,11 +568,12 @@ def test_symlinks_in_a_submission_are_never_followed_as_root(package, tmp_path):
         os.symlink(".", submission / "loop")
         os.symlink("/dev/zero", submission / "data.bin")
 
-    results = run_package(package, tmp_path, fill)
+    results = run_package(small_package, tmp_path, fill)
     assert "tests" in results
     assert results["score"] == 0, results["output"]
     text = json.dumps(results)
     assert "root:" not in text and "PATH=" not in text
+    assert "cannot read" in text  # the reader ran, and found neither link
     assert "symbolic link" in results["output"]  # the note names what was left out
 
 

@@ -7,11 +7,14 @@ import json
 import os
 import shutil
 
+import pytest
+
 from .conftest import ROOT
 
 TEST_CASES = os.path.join(ROOT, "test_cases")
 
 
+@pytest.mark.long
 def test_generate_reproduces_the_stored_test_cases_byte_for_byte(cli, tmp_path):
     result = cli("generate", "--all", "--test-dir", tmp_path, module="autograder")
     assert result.returncode == 0, result.stderr
@@ -89,6 +92,7 @@ def test_a_recording_from_another_physics_engine_is_kept_and_explained(cli, tmp_
     assert target.read_text(encoding="utf-8") == before  # kept without --force
 
 
+@pytest.mark.long
 def test_verify_passes_on_the_stored_test_cases(cli):
     result = cli("verify", module="autograder", timeout=600)  # runs the write-ups' commands
     assert result.returncode == 0, result.stderr
@@ -108,6 +112,7 @@ def test_verify_names_the_file_and_field_of_a_wrong_expectation(cli, tmp_path):
     assert "the reference computes" in result.stderr
 
 
+@pytest.mark.long
 def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
     target = tmp_path / "handout"
     result = cli("handout", target, module="autograder", timeout=600)  # draws the pictures
@@ -145,8 +150,11 @@ def test_handout_has_no_reference_and_grades_as_stated(cli, tmp_path):
 
 def test_a_handout_that_fails_its_check_leaves_nothing_behind(cli, tmp_path):
     """Solutions left in student/: refused, and neither the folder nor the solutions in it
-    stay on disk."""
+    stay on disk. (A course of q1 alone: its stubs are graded on 6 points, not on every
+    question's 55, the same refusal for a tenth of the grading.)"""
     import subprocess
+
+    from autograder import course
 
     project = tmp_path / "project"
     files = subprocess.run(
@@ -158,12 +166,16 @@ def test_a_handout_that_fails_its_check_leaves_nothing_behind(cli, tmp_path):
     for name in os.listdir(os.path.join(ROOT, "reference")):
         if name.endswith(".py"):
             shutil.copy(os.path.join(ROOT, "reference", name), project / "student" / name)
+    one_question = tmp_path / "course.json"
+    one_question.write_text(
+        json.dumps({"schema": course.SCHEMA, "questions": [{"id": "q1", "question": "q1"}]})
+    )
     for target in (tmp_path / "new", tmp_path / "empty"):
         if target.name == "empty":
             target.mkdir()
-        result = cli("handout", target, module="autograder", cwd=project)
+        result = cli("handout", target, "--course", one_question, module="autograder", cwd=project)
         assert result.returncode == 2
-        assert "stubs score 55, not 0 (are solutions still in student/?)" in result.stderr
+        assert "stubs score 6, not 0 (are solutions still in student/?)" in result.stderr
         assert "the handout was removed" in result.stderr
         assert not target.exists() if target.name == "new" else os.listdir(target) == []
 

@@ -150,6 +150,7 @@ def run_package(package, tmp_path, files):
     return json.loads((root / "results" / "results.json").read_text())
 
 
+@pytest.mark.long
 @posix_only
 def test_the_package_grades_a_correct_submission(package, tmp_path):
     files = {
@@ -166,7 +167,7 @@ def test_the_package_grades_a_correct_submission(package, tmp_path):
 
 
 @posix_only
-def test_the_package_grades_a_hostile_submission(package, tmp_path):
+def test_the_package_grades_a_hostile_submission(small_package, tmp_path):
     target = tmp_path / "pwned"
     hostile = (
         "import os, sys\n"
@@ -177,9 +178,9 @@ def test_the_package_grades_a_hostile_submission(package, tmp_path):
         "    pass\n"
         "sys.exit(0)\n"
     )
-    results = run_package(package, tmp_path, {"valueIterationAgents.py": hostile})
+    results = run_package(small_package, tmp_path, {"valueIterationAgents.py": hostile})
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         assert not target.exists()  # the worker, not root, cannot write there
     assert results["score"] == 0
     assert any("sys.exit(0)" in t["output"] for t in results["tests"])
-    assert re.search(r"rlgrade: 0/55", results["output"])
+    assert re.search(r"rlgrade: 0/8", results["output"])

@@ -60,7 +60,7 @@ FINAL = "    def final(self, state):\n        PacmanQAgent.final(self, state)\n"
 def test_an_endless_loop_in_training_ends_at_the_time_limit_and_nothing_else_is_lost(tmp_path):
     loop = GET_ACTION + "        while self.episodesSoFar == 2:\n            pass\n"
     folder = reference_with(tmp_path, GET_ACTION, loop)
-    args = ("--student-dir", folder, "-q", QUESTIONS, "--timeout", "4", "--json", "-")
+    args = ("--student-dir", folder, "-q", QUESTIONS, "--timeout", "2", "--json", "-")
     report = report_of(run_cli(*args, timeout=180))
     q15, q16 = report["questions"]
     (live,) = q15["tests"]

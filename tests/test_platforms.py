@@ -110,6 +110,7 @@ def test_the_package_carries_the_lock_of_its_image(tmp_path):
     assert result.returncode == 2 and "unknown question q99" in result.stderr
 
 
+@pytest.mark.long
 @posix_only
 @pytest.mark.parametrize("python", sorted({"3.10", fresh.newest_python()}))
 def test_the_package_installs_and_grades_on_a_fresh_python(python, tmp_path, open_tmp):
@@ -295,6 +296,7 @@ def dockerfile_instructions(path) -> list[tuple[str, str]]:
     return instructions
 
 
+@pytest.mark.long
 @posix_only
 def test_the_container_recipe_builds_in_a_fresh_venv(tmp_path):
     """No container engine here: the recipe's own commands, one by one, with a fresh venv
