@@ -251,10 +251,70 @@ def expectations(output: dict, tolerance, values=True, qvalues=True, policy=True
     return result
 
 
+def checkpoint_inputs(data: dict, count_name: str = "after") -> dict:
+    """A checkpoint kind's skeleton: the test's data, each checkpoint cut to its count
+    (``count_name``), without the expectations ``generate`` computes."""
+    copy = {key: value for key, value in data.items() if key != "checkpoints"}
+    copy["checkpoints"] = [{count_name: cp[count_name]} for cp in data["checkpoints"]]
+    return copy
+
+
+def lookup_hint(error: dict, key: str) -> str:
+    """The hint for the two usual exceptions of a learner's update: a plain dict asked
+    for a ``key`` it has never seen, a method that returns None where a number is due."""
+    message = error.get("message") or ""
+    if message.startswith("KeyError"):
+        return f"a plain dict raises KeyError for {key} it has never seen; util.Counter() gives 0"
+    if message.startswith("TypeError") and "NoneType" in message:
+        return "some method returns None where a number is due: is a return missing?"
+    return ""
+
+
+def check_update_counts(data: dict, where: str) -> None:
+    """A replay's checkpoints ask for no more updates than it has transitions."""
+    count = len(data["transitions"])
+    for index, checkpoint in enumerate(data["checkpoints"]):
+        if checkpoint["after"] > count:
+            raise GraderError(
+                f"{checkpoint['after']} updates asked for, but there are only {count} transitions",
+                where,
+                f"checkpoints[{index}].after",
+            )
+
+
+def replay_payload(data: dict) -> dict:
+    """What a replay kind's worker is given: the environment, the agent, the transitions,
+    the update counts of the checkpoints, the seed."""
+    return {
+        "environment": data["environment"],
+        "agent": data["agent"],
+        "transitions": data["transitions"],
+        "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
+        "seed": data.get("seed", 0),
+    }
+
+
 def after_updates(position: int, checkpoint: dict) -> str:
     """The name of a checkpoint ``{"after": n}`` in messages: "after n updates"."""
     after = checkpoint["after"]
     return f"after {after} update{'s' if after != 1 else ''}"
+
+
+def checkpoint_grader(payload_of, label_of, order=compare.ORDER, hint=None, details=("actual",)):
+    """A checkpoint kind's ``grade``: ``grade_checkpoints`` with the payload
+    ``payload_of(data)`` and the hint ``hint(data, position, outputs, mismatches)``."""
+
+    def grade(test, session) -> Outcome:
+        data = test.data
+
+        def bound(position, outputs, mismatches):
+            return hint(data, position, outputs, mismatches)
+
+        return grade_checkpoints(
+            test, session, payload_of(data), label_of, order, bound if hint else None, details
+        )
+
+    return grade
 
 
 def grade_checkpoints(

@@ -3,7 +3,8 @@ td_learning): recorded episodes in, values (and a model) out.
 
 Each of those modules writes only what is its own (``work``, and a ``hint`` for known
 mistakes) and exposes ``KIND = Passive(count_name, work, hint, extra)``, which provides
-the rest of the kind's functions."""
+the rest of the kind's functions; a kind whose known mistakes are simulations of its own
+values builds it with ``simulated(count_name, work, simulate, hints)``."""
 
 from __future__ import annotations
 
@@ -145,6 +146,19 @@ def observe(ctx, agent, transition, method="observeTransition"):
     )
 
 
+def simulated(count_name: str, work, simulate, hints: dict) -> Passive:
+    """A passive kind whose known mistakes (``hints``: ``{variant: hint}``) are told by
+    simulating them (``simulate(data, count, variant)``): its ``hint`` and ``caught``."""
+
+    def hint(data, position, output) -> str:
+        return known_mistake(data, position, output, count_name, simulate, hints)
+
+    def caught(data) -> dict:
+        return values_caught(data, count_name, simulate, hints)
+
+    return Passive(count_name, work, hint, caught=caught)
+
+
 def known_mistake(data, position, output, count_name, simulate, hints) -> str:
     """The hints of the known mistakes (``{variant: hint}``) whose simulated values
     (``simulate(data, count, variant)``) the agent's match at the failing checkpoint,
@@ -190,9 +204,7 @@ def matches(output: dict, simulated_values: dict, tolerance) -> bool:
 
 
 def skeleton(data: dict, count_name: str) -> dict:
-    copy = {key: value for key, value in data.items() if key != "checkpoints"}
-    copy["checkpoints"] = [{count_name: cp[count_name]} for cp in data["checkpoints"]]
-    return copy
+    return _common.checkpoint_inputs(data, count_name)
 
 
 def from_spec(spec: dict, count_name: str) -> dict:

@@ -22,7 +22,6 @@ import random
 from autograder import compare
 from autograder.errors import GraderError
 from autograder.kinds import _common, _pacman
-from autograder.results import Outcome
 from environments.pacman import engine  # loaded before a worker gives up root
 
 CHECKPOINT = {
@@ -66,25 +65,11 @@ def check(data: dict, where: str) -> None:
                 where,
                 field,
             )
-    count = len(data["transitions"])
-    for index, checkpoint in enumerate(data["checkpoints"]):
-        if checkpoint["after"] > count:
-            raise GraderError(
-                f"{checkpoint['after']} updates asked for, but there are only {count} transitions",
-                where,
-                f"checkpoints[{index}].after",
-            )
+    _common.check_update_counts(data, where)
 
 
 def payload(data: dict) -> dict:
-    return {
-        "environment": data["environment"],
-        "agent": data["agent"],
-        "states": data["states"],
-        "transitions": data["transitions"],
-        "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
-        "seed": data.get("seed", 0),
-    }
+    return {**_common.replay_payload(data), "states": data["states"]}
 
 
 def work(payload: dict, ctx) -> dict:
@@ -120,23 +105,14 @@ def work(payload: dict, ctx) -> dict:
 label = _common.after_updates  # a checkpoint's name in messages
 
 
-def grade(test, session) -> Outcome:
-    data = test.data
-    return _common.grade_checkpoints(
-        test,
-        session,
-        payload(data),
-        label,
-        ("weights",),
-        lambda _position, outputs, _mismatches: mistake_hint(data, outputs),
-    )
+grade = _common.checkpoint_grader(
+    payload, label, ("weights",), lambda data, _at, outputs, _diff: mistake_hint(data, outputs)
+)
 
 
 # -- generation ----------------------------------------------------------------------
 def skeleton(data: dict) -> dict:
-    copy = {key: value for key, value in data.items() if key != "checkpoints"}
-    copy["checkpoints"] = [{"after": cp["after"]} for cp in data["checkpoints"]]
-    return copy
+    return _common.checkpoint_inputs(data)
 
 
 def from_spec(spec: dict) -> dict:
@@ -208,14 +184,7 @@ def hidden_variant(data: dict, rng) -> dict:
 
 # -- hints for common mistakes ---------------------------------------------------------
 def exception_hint(error: dict) -> str:
-    message = error.get("message") or ""
-    if message.startswith("KeyError"):
-        return (
-            "a plain dict raises KeyError for a feature it has never seen; util.Counter() gives 0"
-        )
-    if message.startswith("TypeError") and "NoneType" in message:
-        return "some method returns None where a number is due: is a return missing?"
-    return ""
+    return _common.lookup_hint(error, "a feature")
 
 
 MISTAKES = {

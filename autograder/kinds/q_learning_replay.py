@@ -25,7 +25,6 @@ from autograder import compare
 from autograder.errors import GraderError
 from autograder.kinds import _common
 from autograder.protocol import decode_state
-from autograder.results import Outcome
 
 
 def answer_schema() -> dict:
@@ -36,14 +35,7 @@ def check(data: dict, where: str) -> None:
     gridworld = _common.check_environment(data["environment"], where)
     _common.check_states(data, set(gridworld.getStates()), where)
     check_transitions(data["transitions"], gridworld, where)
-    count = len(data["transitions"])
-    for index, checkpoint in enumerate(data["checkpoints"]):
-        if checkpoint["after"] > count:
-            raise GraderError(
-                f"{checkpoint['after']} updates asked for, but there are only {count} transitions",
-                where,
-                f"checkpoints[{index}].after",
-            )
+    _common.check_update_counts(data, where)
 
 
 def check_transitions(transitions, mdp, where: str) -> None:
@@ -89,14 +81,7 @@ def replay(ctx, agent, transitions, start: int, stop: int) -> None:
         )
 
 
-def payload(data: dict) -> dict:
-    return {
-        "environment": data["environment"],
-        "agent": data["agent"],
-        "transitions": data["transitions"],
-        "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
-        "seed": data.get("seed", 0),
-    }
+payload = _common.replay_payload
 
 
 def work(payload: dict, ctx) -> dict:
@@ -121,24 +106,18 @@ def work(payload: dict, ctx) -> dict:
 label = _common.after_updates  # a checkpoint's name in messages
 
 
-def grade(test, session) -> Outcome:
-    data = test.data
-    return _common.grade_checkpoints(
-        test,
-        session,
-        payload(data),
-        label,
-        ("qvalues", "values", "policy", "weights"),
-        lambda position, outputs, mismatches: mistake_hint(data, position, outputs, mismatches),
-        ("actual", "mismatches"),
-    )
+grade = _common.checkpoint_grader(
+    payload,
+    label,
+    ("qvalues", "values", "policy", "weights"),
+    lambda *failure: mistake_hint(*failure),  # (data, position, outputs, mismatches)
+    ("actual", "mismatches"),
+)
 
 
 # -- generation ----------------------------------------------------------------------
 def skeleton(data: dict) -> dict:
-    copy = {key: value for key, value in data.items() if key != "checkpoints"}
-    copy["checkpoints"] = [{"after": cp["after"]} for cp in data["checkpoints"]]
-    return copy
+    return _common.checkpoint_inputs(data)
 
 
 def expectations(output: dict, tolerance) -> dict:
@@ -158,15 +137,7 @@ def generate(data: dict, run) -> dict:
 
 # -- hints for common mistakes ---------------------------------------------------------
 def exception_hint(error: dict) -> str:
-    message = error.get("message") or ""
-    if message.startswith("KeyError"):
-        return (
-            "a plain dict raises KeyError for a (state, action) pair it has never seen; "
-            "util.Counter() gives 0 instead"
-        )
-    if message.startswith("TypeError") and "NoneType" in message:
-        return "some method returns None where a number is due: is a return missing?"
-    return ""
+    return _common.lookup_hint(error, "a (state, action) pair")
 
 
 MISTAKES = {

@@ -64,12 +64,4 @@ HINTS = {
 }
 
 
-def hint(data, position, output) -> str:
-    return _passive.known_mistake(data, position, output, COUNT, simulate, HINTS)
-
-
-def caught(data) -> dict:
-    return _passive.values_caught(data, COUNT, simulate, HINTS)
-
-
-KIND = _passive.Passive(COUNT, work, hint, caught=caught)
+KIND = _passive.simulated(COUNT, work, simulate, HINTS)

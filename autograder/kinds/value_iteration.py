@@ -12,7 +12,6 @@ from __future__ import annotations
 from autograder import compare
 from autograder.display import plural
 from autograder.kinds import _common
-from autograder.results import Outcome
 
 
 def answer_schema() -> dict:
@@ -56,21 +55,16 @@ def work(payload: dict, ctx) -> dict:
     return {"checkpoints": outputs}
 
 
-def grade(test, session) -> Outcome:
-    return _common.grade_checkpoints(
-        test,
-        session,
-        payload(test.data),
-        lambda position, checkpoint: f"after {plural(checkpoint['iterations'], 'iteration')}",
-        details=("actual", "mismatches"),
-    )
+grade = _common.checkpoint_grader(
+    payload,
+    lambda position, checkpoint: f"after {plural(checkpoint['iterations'], 'iteration')}",
+    details=("actual", "mismatches"),
+)
 
 
 def skeleton(data: dict) -> dict:
     """The test's inputs without its expectations (what ``generate`` fills in)."""
-    copy = {key: value for key, value in data.items() if key != "checkpoints"}
-    copy["checkpoints"] = [{"iterations": cp["iterations"]} for cp in data["checkpoints"]]
-    return copy
+    return _common.checkpoint_inputs(data, "iterations")
 
 
 def generate(data: dict, run) -> dict:
