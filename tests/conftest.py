@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -46,6 +47,24 @@ def run_cli(*args, cwd=ROOT, timeout=120, module=None, pictures=False):
         timeout=timeout,
         env=env,
     )
+
+
+def loaded_by_a_grade(student_dir, questions: str, modules) -> tuple[list, object]:
+    """Which of ``modules`` a whole grade of ``questions`` imported, run as students run
+    it (``autograder.py`` in this process's interpreter), and the grade's exit code."""
+    argv = ["autograder.py", "--student-dir", str(student_dir), "-q", questions]
+    code = (
+        "import json, runpy, sys\n"
+        f"sys.argv = {argv!r}\n"
+        "try:\n    runpy.run_path('autograder.py', run_name='__main__')\n"
+        "except SystemExit as e:\n    code = e.code\n"
+        f"print('LOADED', json.dumps([[m for m in {list(modules)!r} if m in sys.modules], code]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    line = next((ln for ln in done.stdout.splitlines() if ln.startswith("LOADED ")), None)
+    assert line is not None, done.stdout[-300:] + done.stderr[-300:]
+    loaded, exit_code = json.loads(line[len("LOADED ") :])
+    return loaded, exit_code
 
 
 def variant_folder(family: str, name: str, folder, with_reference=()) -> str:

@@ -8,11 +8,10 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 
 import pytest
 
-from .conftest import ROOT
+from .conftest import ROOT, loaded_by_a_grade
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
@@ -272,15 +271,7 @@ def test_a_failing_grid_test_gets_a_picture_and_a_text_diff(cli, tmp_path, vi_in
 
 
 def test_a_passing_run_imports_no_matplotlib(tmp_path):
-    code = (
-        "import sys, runpy\n"
-        f"sys.argv = ['autograder.py', '--student-dir', {REFERENCE!r}, '-q', 'q1,q6']\n"
-        "try:\n    runpy.run_path('autograder.py', run_name='__main__')\n"
-        "except SystemExit as e:\n    code = e.code\n"
-        "print('MPL', 'matplotlib' in sys.modules, code)\n"
-    )
-    result = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
-    assert "MPL False 0" in result.stdout, result.stdout[-300:]
+    assert loaded_by_a_grade(REFERENCE, "q1,q6", ("matplotlib",)) == ([], 0)
 
 
 @needs_driver

@@ -14,7 +14,7 @@ from autograder import discovery, grading, kinds
 from autograder.errors import GraderError
 from environments.pacman import layout
 
-from .conftest import FIXTURES, ROOT, run_cli
+from .conftest import FIXTURES, ROOT, loaded_by_a_grade, run_cli
 from .test_answers import Canned
 
 QUESTIONS = "q15,q16"
@@ -190,16 +190,5 @@ def test_test_games_that_never_end_are_lost_and_said_so():
 
 
 def test_a_passing_pacman_run_imports_no_matplotlib_and_no_tkinter():
-    import subprocess
-    import sys
-
     reference = os.path.join(ROOT, "reference")
-    code = (
-        "import sys, runpy\n"
-        f"sys.argv = ['autograder.py', '--student-dir', {reference!r}, '-q', 'q16']\n"
-        "try:\n    runpy.run_path('autograder.py', run_name='__main__')\n"
-        "except SystemExit as e:\n    code = e.code\n"
-        "print('HEAVY', [m for m in ('matplotlib', 'tkinter') if m in sys.modules], code)\n"
-    )
-    done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
-    assert "HEAVY [] 0" in done.stdout, done.stdout[-300:]
+    assert loaded_by_a_grade(reference, "q16", ("matplotlib", "tkinter")) == ([], 0)
