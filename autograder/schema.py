@@ -161,7 +161,7 @@ def is_valid(document, schema_name: str, library: bool = True) -> bool:
 
 def problem(document, schema: dict) -> str | None:
     """Where and how ``document`` breaks ``schema`` (a schema given as a dict), or None."""
-    if _library or not _small(document):
+    if not _small(document):  # by the document alone: a verdict never depends on what ran before
         key = json.dumps(schema, sort_keys=True)
         if _accepted(document, key, schema, published=False):
             return None

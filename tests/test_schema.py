@@ -107,3 +107,18 @@ def test_validator_agrees_with_jsonschema_on_mutated_documents(path, operation, 
     expected = library_valid(document, "value_iteration")
     assert schema.is_valid(document, "value_iteration") == expected
     assert schema.is_valid(document, "value_iteration", library=False) == expected
+
+
+def test_a_small_documents_verdict_does_not_depend_on_an_earlier_grade(monkeypatch):
+    """In one process (``batch`` grades submission after submission), a larger grade
+    loads the compiled validator; a small answer is still judged by ours alone, so its
+    verdict is the one it gets graded alone."""
+
+    class AcceptsAll:
+        def is_valid(self, document):
+            return True
+
+    monkeypatch.setattr(schema, "_library", [object()])  # as if loaded before
+    wanted = {"type": "object", "required": ["values"]}
+    monkeypatch.setitem(schema._compiled, json.dumps(wanted, sort_keys=True), AcceptsAll())
+    assert schema.problem({"qvalues": []}, wanted) is not None

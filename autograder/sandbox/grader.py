@@ -140,7 +140,8 @@ def framework_key() -> str:
     digest = hashlib.sha256()
     for package in FRAMEWORK_PACKAGES:
         for parent, dirs, files in os.walk(os.path.join(ROOT, package)):
-            dirs.sort()
+            # bytecode written since is not another version (and would make a copy a run)
+            dirs[:] = sorted(d for d in dirs if d != "__pycache__")
             for name in sorted(files):
                 path = os.path.join(parent, name)
                 info = os.lstat(path)
@@ -268,6 +269,11 @@ class Worker:
         return framework_copy(os.path.join(slot.folder, RUNTIME))
 
     def _start(self) -> None:
+        if os.path.basename(self.framework).startswith(SHARED_RUNTIME):
+            try:
+                os.utime(self.framework)  # still in use, at every (re)start: not pruned
+            except OSError:
+                pass
         settings = self.limits.settings()
         settings["user"] = self.user
         settings["site"] = list(site_folders())

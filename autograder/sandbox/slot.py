@@ -132,8 +132,10 @@ def _take_private():
         if _known_id(uid):
             _unlock(path, lock)
             continue
-        if not fresh:  # a lock file left: its grader may have died and left processes
-            clean_user(uid)
+        # A lock file left: its grader may have died and left processes. A new one says
+        # no grader of this boot held the id (the lock folder is on /run), but files in
+        # /tmp or /var/tmp outlive a reboot: they are removed either way.
+        clean_user(uid, stopped=fresh)
         return uid, path, lock
     return None
 
