@@ -106,7 +106,7 @@ class Server:
     def __init__(self, project: str = ROOT):
         self.project = project
         self.process: subprocess.Popen | None = None
-        self._replies: queue.Queue = queue.Queue()
+        self._replies: queue.Queue | None = None  # the running process's lines
 
     def _start(self) -> subprocess.Popen:
         process = subprocess.Popen(
@@ -135,7 +135,7 @@ class Server:
         process = self.process
         if process is None or process.poll() is not None:
             process = self._start()
-        assert process.stdin is not None
+        assert process.stdin is not None and self._replies is not None
         try:
             process.stdin.write(json.dumps({"argv": arguments}) + "\n")
             process.stdin.flush()
@@ -368,27 +368,29 @@ def batch(
                 servers.put(_SLOT.server)
                 _SLOT.server = None
 
-        with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-            futures = [pool.submit(graded, i, p) for i, p in todo]
-            for future in as_completed(futures):
-                row = future.result()
-                if row["status"].startswith("error"):
-                    errors.add(row["id"])
-                with lock:
-                    writer.writerow(
-                        [
-                            row["id"],
-                            *[_cell(row["scores"].get(q)) for q in ids],
-                            _cell(row["total"]),
-                            *[_cell(row.get("leaderboard", {}).get(b)) for b in boards],
-                            f"{row['duration_s']:.2f}",
-                            row["status"],
-                        ]
-                    )
-                    handle.flush()
-                    progress.step(row["id"])
-        while not servers.empty():
-            servers.get().close()
+        try:
+            with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+                futures = [pool.submit(graded, i, p) for i, p in todo]
+                for future in as_completed(futures):
+                    row = future.result()
+                    if row["status"].startswith("error"):
+                        errors.add(row["id"])
+                    with lock:
+                        writer.writerow(
+                            [
+                                row["id"],
+                                *[_cell(row["scores"].get(q)) for q in ids],
+                                _cell(row["total"]),
+                                *[_cell(row.get("leaderboard", {}).get(b)) for b in boards],
+                                f"{row['duration_s']:.2f}",
+                                row["status"],
+                            ]
+                        )
+                        handle.flush()
+                        progress.step(row["id"])
+        finally:  # a grader process never outlives the batch, even on Ctrl+C
+            while not servers.empty():
+                servers.get().close()
     progress.close()
     print(f"graded {plural(len(todo), 'submission')} ({len(done)} already in {shown(csv_path)})")
     if errors:
