@@ -21,7 +21,8 @@ import tempfile
 import threading
 import time
 
-from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR
+from autograder.errors import GraderError
+from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR, shown
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import Limits
 from autograder.sandbox.slot import Slot, copy_submission, readable_folder
@@ -245,8 +246,14 @@ class Worker:
                 self.agent_dir = os.path.join(self.slot.folder, "agent", name)
                 self.slot.skipped = copy_submission(self.original_dir, self.agent_dir)
                 self.framework = self._framework_for(self.slot)
-            except BaseException:
+            except BaseException as error:
                 self.slot.close()
+                if isinstance(error, OSError):  # a full disk, say: the grader's fault
+                    raise GraderError(
+                        "the grader could not prepare its worker's folder (the submission's "
+                        f"and the framework's copies): {error}; nothing was graded",
+                        shown(self.original_dir),
+                    ) from None
                 raise
             self.user = (self.slot.uid, self.slot.gid)
         self.process: subprocess.Popen[bytes] | None = None
