@@ -63,8 +63,20 @@ def test_other_versions_unused_for_an_hour_are_pruned_and_nothing_else(tmp_path)
     (folder / "1795162112.lock").write_text("")  # a slot's lock, not a copy
     os.utime(folder / "1795162112.lock", (old, old))
     sandbox_grader._prune_shared(str(folder), keep=str(folder / names["kept"]))
-    left = sorted(os.listdir(folder))
+    left = sorted(name for name in os.listdir(folder) if name != "runtime.lock")
     assert left == ["1795162112.lock", names["recent"], names["kept"]]
+
+
+def test_a_copy_is_not_pruned_while_a_grader_chooses_it(tmp_path):
+    folder = tmp_path / "locks"
+    (folder / "runtime-aaa").mkdir(parents=True)
+    old = time.time() - sandbox_grader.SHARED_RUNTIME_KEPT_S - 60
+    os.utime(folder / "runtime-aaa", (old, old))
+    with sandbox_grader._runtime_lock(str(folder), exclusive=False):  # another grader's
+        sandbox_grader._prune_shared(str(folder), keep=str(folder / "runtime-bbb"))
+        assert (folder / "runtime-aaa").is_dir(), "pruning waits while a copy is chosen"
+    sandbox_grader._prune_shared(str(folder), keep=str(folder / "runtime-bbb"))
+    assert not (folder / "runtime-aaa").exists()
 
 
 @root_only
@@ -78,7 +90,8 @@ def test_the_shared_copy_is_made_once_root_owned_and_read_only(tmp_path, monkeyp
     inode = os.stat(first).st_ino
     assert sandbox_grader.shared_framework(str(folder)) == first
     assert os.stat(first).st_ino == inode, "a second grade of the same version copies nothing"
-    assert [n for n in os.listdir(folder) if n != os.path.basename(first)] == [], "no scratch"
+    left = [n for n in os.listdir(folder) if n not in (os.path.basename(first), "runtime.lock")]
+    assert left == [], "no scratch folder is left"
     for parent, _dirs, files in os.walk(first):
         info = os.stat(parent)
         assert (info.st_uid, info.st_mode & 0o7777) == (0, 0o755), parent

@@ -164,20 +164,51 @@ def shared_framework(folder: str) -> str:
     that no grade used for an hour is removed."""
     key = framework_key()
     target = os.path.join(folder, SHARED_RUNTIME + key)
-    if not _root_folder(target):
-        scratch = tempfile.mkdtemp(prefix=f"{SHARED_RUNTIME}{key}.", dir=folder)
-        try:
-            made = framework_copy(os.path.join(scratch, "copy"))
+    with _runtime_lock(folder, exclusive=False):  # no copy is pruned while it is chosen
+        if not _root_folder(target):
+            scratch = tempfile.mkdtemp(prefix=f"{SHARED_RUNTIME}{key}.", dir=folder)
             try:
-                os.rename(made, target)
-            except OSError:  # another grader made it first
-                if not _root_folder(target):
-                    raise
-        finally:
-            shutil.rmtree(scratch, ignore_errors=True)
-    os.utime(target)  # in use: kept
+                made = framework_copy(os.path.join(scratch, "copy"))
+                try:
+                    os.rename(made, target)
+                except OSError:  # another grader made it first
+                    if not _root_folder(target):
+                        raise
+            finally:
+                shutil.rmtree(scratch, ignore_errors=True)
+        os.utime(target)  # in use: kept
     _prune_shared(folder, keep=target)
     return target
+
+
+class _runtime_lock:
+    """``flock`` on the lock folder's ``runtime.lock``: shared while a grader chooses
+    (and marks) its copy, exclusive while another prunes; so a copy chosen is marked in
+    use before any pruner looks at its age. ``held`` is False when a non-blocking
+    exclusive lock was not had (pruning waits for the next grade)."""
+
+    def __init__(self, folder: str, exclusive: bool, wait: bool = True):
+        self.path = os.path.join(folder, "runtime.lock")
+        self.exclusive, self.wait = exclusive, wait
+        self.fd: int | None = None
+        self.held = False
+
+    def __enter__(self) -> _runtime_lock:
+        import fcntl
+
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0), 0o600)
+        mode = fcntl.LOCK_EX if self.exclusive else fcntl.LOCK_SH
+        try:
+            fcntl.flock(self.fd, mode if self.wait else mode | fcntl.LOCK_NB)
+            self.held = True
+        except BlockingIOError:
+            self.held = False
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # releases the lock
+            self.fd = None
 
 
 def _root_folder(path: str) -> bool:
@@ -195,14 +226,26 @@ def _prune_shared(folder: str, keep: str) -> None:
         names = [name for name in os.listdir(folder) if name.startswith(SHARED_RUNTIME)]
     except OSError:
         return
+    stale = []
     for name in names:
         path = os.path.join(folder, name)
         try:
-            unused = now - os.lstat(path).st_mtime
+            if path != keep and now - os.lstat(path).st_mtime > SHARED_RUNTIME_KEPT_S:
+                stale.append(path)
         except OSError:
             continue
-        if path != keep and unused > SHARED_RUNTIME_KEPT_S:
-            shutil.rmtree(path, ignore_errors=True)
+    if not stale:
+        return
+    with _runtime_lock(folder, exclusive=True, wait=False) as lock:
+        if not lock.held:
+            return  # a grader is choosing its copy: prune at a later grade
+        for path in stale:
+            try:  # looked at again under the lock: chosen since, it is kept
+                unused = time.time() - os.lstat(path).st_mtime
+            except OSError:
+                continue
+            if unused > SHARED_RUNTIME_KEPT_S:
+                shutil.rmtree(path, ignore_errors=True)
 
 
 def _worker_environment(slot: Slot) -> dict:
