@@ -10,6 +10,8 @@ import pytest
 from environments.classic import util
 from environments.loading import load_agent_module
 
+from .conftest import ROOT
+
 
 def test_agent_code_gets_the_same_module_objects(tmp_path):
     (tmp_path / "util.py").write_text("raise RuntimeError('the student copy must not load')\n")
@@ -28,6 +30,28 @@ def test_agent_code_gets_the_same_module_objects(tmp_path):
     assert vea is learningAgents.ValueEstimationAgent
     assert agent is game.Agent and directions is game.Directions
     assert identity is featureExtractors.IdentityExtractor
+
+
+def test_a_short_name_imported_first_keeps_the_trusted_modules_own_spec():
+    """``import ghostAgents`` before ``environments.classic.ghostAgents``: the module
+    the finder gives is the trusted one, with its own ``__spec__`` (reload and
+    ``importlib`` find it under its full name)."""
+    import subprocess
+
+    code = (
+        "import importlib, sys\n"
+        "from environments import classic\n"
+        "classic.install()\n"
+        "assert 'environments.classic.ghostAgents' not in sys.modules\n"
+        "import ghostAgents\n"
+        "full = sys.modules['environments.classic.ghostAgents']\n"
+        "assert ghostAgents is full, 'one module object'\n"
+        "assert full.__spec__.name == 'environments.classic.ghostAgents', full.__spec__\n"
+        "assert full.__spec__.origin.endswith('ghostAgents.py')\n"
+        "assert importlib.reload(full) is full\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
 
 
 def test_counter_defaults_to_zero_and_does_arithmetic():

@@ -45,11 +45,16 @@ class _ShortNames:
 
     @staticmethod
     def create_module(spec):
-        return importlib.import_module(f"{__name__}.{spec.name}")
+        module = importlib.import_module(f"{__name__}.{spec.name}")
+        spec.loader_state = module.__spec__  # the import system sets the short name's spec
+        return module
 
     @staticmethod
     def exec_module(module):
-        pass  # imported (and run) under its own name by create_module
+        # Imported (and run) under its own name by create_module; its own spec put back.
+        own = getattr(module.__spec__, "loader_state", None)
+        if own is not None:
+            module.__spec__ = own
 
 
 def install(eager: bool = False) -> None:
