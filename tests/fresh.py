@@ -104,9 +104,10 @@ def wheelhouse(python: str) -> str:
 
 def offline_pip(folder: str) -> dict:
     """Environment variables that make pip install from ``folder`` alone."""
-    # Without PYTHONDONTWRITEBYTECODE (this machine sets it): with PIP_NO_COMPILE, a fresh
-    # venv's numpy, pymunk and matplotlib would otherwise be compiled again by every
-    # process that imports them (the grader, its worker, the maker of hidden tests).
+    # Without PYTHONDONTWRITEBYTECODE (this machine sets it): pip compiles nothing, so a
+    # fresh venv's numpy, pymunk and matplotlib are compiled, and their bytecode written,
+    # by the first process that imports them (the grader, the maker of hidden tests),
+    # not by every process after it.
     env = {
         k: v
         for k, v in os.environ.items()
@@ -117,7 +118,10 @@ def offline_pip(folder: str) -> dict:
         PIP_FIND_LINKS=folder,
         PIP_DISABLE_PIP_VERSION_CHECK="1",
         PIP_NO_WARN_SCRIPT_LOCATION="1",
-        PIP_NO_COMPILE="1",  # bytecode is written on first import instead: faster here
+        # pip's --no-compile, which PIP_NO_COMPILE=1 does not give: pip reads the
+        # variable as the value of the option's destination, "compile", so "1" compiles
+        # every module of every wheel (7 of a lock's 10 s of CPU time) and "0" none.
+        PIP_NO_COMPILE="0",
         PIP_CONFIG_FILE=os.devnull,
     )
     return env

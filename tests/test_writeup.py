@@ -198,6 +198,10 @@ def test_smoke_runs_cap_the_long_flags_and_keep_files_out_of_the_project(tmp_pat
     assert args[3:] == ["--steps", "200", "--gif", str(tmp_path / "crawl.gif")] + [
         "--agent-dir",
         "REF",
+        "--eval-actions",  # the runner's defaults capped too: 100 and 40 actions
+        "10",
+        "--gif-actions",
+        "2",
     ]
     assert accepted == (0,)
     args, accepted = assignment.prepare("python autograder.py -q q1", str(tmp_path), "", True)

@@ -36,6 +36,9 @@ QUICK = {
     "--numTraining": 10,  # Pac-Man
     "--numGames": 12,
 }
+# The long flags a runner has defaults for: a smoke run caps them too where a command
+# leaves them out (the crawler films 40 actions, 120 frames, unless a command says less).
+QUICK_DEFAULTS = {"environments.crawler": ("--steps", "--eval-actions", "--gif-actions")}
 OUTPUTS = (".png", ".gif", ".html", ".json")  # flag values that name a file to write
 PICTURES = {".png": "image/png", ".gif": "image/gif"}
 TIMEOUT_S = 300
@@ -98,6 +101,13 @@ def prepare(line: str, scratch: str, reference_dir: str, quick: bool) -> tuple[l
                 args[index] = str(min(int(value), QUICK[previous]))
             except ValueError:
                 pass  # not a number: the runner itself will say so
+    if quick:
+        args += [
+            item
+            for flag in QUICK_DEFAULTS.get(args[2], ())
+            if flag not in args
+            for item in (flag, str(QUICK[flag]))
+        ]
     return args, accepted
 
 
