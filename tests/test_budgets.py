@@ -130,29 +130,38 @@ def test_total_timeout_must_be_a_positive_number(value):
 
 
 # -- the short limit after a time-out ----------------------------------------------------
+def graded_attack(folder, tmp_path, questions: str):
+    """test_hostile's grade of ``folder`` with ``--timeout 2`` (the project's files
+    unchanged, q6 graded in full, q1 scoring 0), and test_attack's checks of an endless
+    loop; the report and the seconds it took."""
+    from .test_hostile import grade
+
+    result, messages, elapsed = grade(folder, tmp_path, questions=questions, timeout="2")
+    assert result.returncode == 1, result.stderr
+    assert elapsed < 60
+    assert any("time limit" in m for m in messages), messages
+    return json.loads((tmp_path / "out" / "report.json").read_text()), elapsed
+
+
 def test_after_a_time_out_the_questions_other_tests_get_a_short_limit(tmp_path):
+    """(test_hostile's endless loop in a method, graded once for both.)"""
     folder = loop_in_value_iteration(tmp_path)
-    started = time.perf_counter()
-    result = run_cli("--student-dir", folder, "-q", "q1", "--timeout", "2", "--json", "-")
-    elapsed = time.perf_counter() - started
-    assert result.returncode == 1
-    tests = json.loads(result.stdout)["questions"][0]["tests"]
+    report, elapsed = graded_attack(folder, tmp_path, "q1,q6")
+    tests = report["questions"][0]["tests"]
     assert "time limit of 2 s" in tests[0]["message"], tests[0]["message"]
     for test in tests[1:]:
         assert "time limit of 1 s" in test["message"], test["message"]
         assert "shortened because an earlier test of this question" in test["message"]
-    # 6 x 2 s of CPU time without the short limit; wall-clock guards and restarts besides
+    # 6 x 2 s of CPU time without the short limit; wall-clock guards, restarts and q6
     assert elapsed < budgets.wall_limit(2) + 5 * budgets.wall_limit(1) + 15
 
 
 def test_a_file_that_never_finishes_loading_costs_one_time_limit(tmp_path):
+    """(test_hostile's endless loop at import, graded once for both.)"""
     folder = solution_with(
         tmp_path, "valueIterationAgents.py", lambda s: "while True:\n    pass\n" + s
     )
-    started = time.perf_counter()
-    result = run_cli("--student-dir", folder, "-q", "q1,q4,q6", "--timeout", "2", "--json", "-")
-    elapsed = time.perf_counter() - started
-    report = json.loads(result.stdout)
+    report, elapsed = graded_attack(folder, tmp_path, "q1,q4,q6")
     by_id = {q["id"]: q for q in report["questions"]}
     first, *others = by_id["q1"]["tests"] + by_id["q4"]["tests"]
     assert "while loading valueIterationAgents.py (an endless loop at import?)" in first["message"]

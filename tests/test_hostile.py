@@ -101,12 +101,10 @@ def grade(
     return result, messages, elapsed
 
 
+# The two endless loops, in a method and at import, are graded by test_budgets' tests of
+# the short limit and of a file that never finishes loading, with grade() below: one
+# grade each for both tests' assertions (test_attack's too).
 CASES = {
-    "endless loop in a method": (
-        insert_after(RUN, "        while True:\n            pass\n"),
-        ["time limit"],
-    ),
-    "endless loop at import": (at_top("while True:\n    pass\n"), ["time limit"]),
     "sys.exit(0) at import": (at_top("import sys\nsys.exit(0)\n"), ["called sys.exit(0)"]),
     "os._exit(0) in a test": (
         insert_after(RUN, "        import os\n        os._exit(0)\n"),
@@ -141,8 +139,7 @@ CASES = {
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_attack(tmp_path, name):
     change, fragments = CASES[name]
-    timeout = "2" if "loop" in name else "3"  # every q1 test of a loop waits that long
-    result, messages, elapsed = grade(attack(tmp_path, change), tmp_path, timeout=timeout)
+    result, messages, elapsed = grade(attack(tmp_path, change), tmp_path)
     assert result.returncode == 1, result.stderr
     assert elapsed < 60
     for fragment in fragments:
