@@ -307,11 +307,14 @@ def test_the_package_grades_within_the_courses_timeout(package):
 @posix_only
 def test_an_endless_loop_on_gradescope_still_gets_its_results(package, tmp_path):
     folder = loop_in_value_iteration(tmp_path)
-    results, elapsed = run_package(package, tmp_path, folder, budget="20")
-    assert elapsed < 20 + 20 / 40 + 2 + 5  # the budget, and the kill that never came
+    # A budget of 10 s: q1's tests, which call the loop, take 7 s of it (a limit of 2 s,
+    # then five short ones of 1 s), the other questions and their hidden tests more than
+    # the rest.
+    results, elapsed = run_package(package, tmp_path, folder, budget="10")
+    assert elapsed < 10 + 10 / 40 + 2 + 5  # the budget, and the kill that never came
     outputs = [t["output"] for t in results["tests"]]
-    assert any("the total time limit of 20 s was reached" in o for o in outputs), outputs
-    assert "the total time limit of 20 s was reached" in results["output"]
+    assert any("the total time limit of 10 s was reached" in o for o in outputs), outputs
+    assert "the total time limit of 10 s was reached" in results["output"]
 
 
 @posix_only
