@@ -16,6 +16,10 @@ import numbers
 def decode_state(state):
     """JSON state to the agent's: ``[x, y]`` becomes ``(x, y)``; strings stay. The result
     is hashable, so it also serves as a key."""
+    if type(state) is list and len(state) == 2:  # the usual grid cell, without recursion
+        x, y = state
+        if type(x) is int and type(y) is int:
+            return (x, y)
     if isinstance(state, list):
         return tuple(decode_state(part) for part in state)
     return state
@@ -23,6 +27,10 @@ def decode_state(state):
 
 def encode_state(state):
     """The agent's state to JSON: tuples become lists."""
+    if type(state) is tuple and len(state) == 2:  # the usual grid cell, without recursion
+        x, y = state
+        if type(x) is int and type(y) is int:
+            return [x, y]
     if isinstance(state, tuple):
         return [encode_state(part) for part in state]
     return state
@@ -30,6 +38,8 @@ def encode_state(state):
 
 def encode_number(value):
     """A number computed by agent code, made safe for JSON, or a note of what it was."""
+    if type(value) is float and math.isfinite(value):  # the usual case, at once
+        return value
     if isinstance(value, numbers.Real) and not isinstance(value, bool):
         try:
             number = float(value)

@@ -159,21 +159,50 @@ def build_gridworld(environment: dict):
     )
 
 
+class Doing:
+    """In the worker: a ``ctx.doing`` for the calls of a loop, whose text
+    (``template.format(*args)``) is made only when an error's message reads it, not at
+    every call: set ``args``, then ``ctx.doing``, look up nothing more, call."""
+
+    __slots__ = ("template", "args")
+
+    def __init__(self, template: str):
+        self.template = template
+        self.args: tuple = ()
+
+    def __str__(self) -> str:
+        return self.template.format(*self.args)
+
+
 def read_agent(agent, ctx, states, actions_of, with_values=True, with_policy=True):
-    """In the worker: the agent's values, Q-values and greedy actions for ``states``."""
+    """In the worker: the agent's values, Q-values and greedy actions for ``states``.
+    Each method is looked up before ``ctx.doing`` names its call (as ``ctx.call`` does)."""
     values, qvalues, policy = [], [], []
+    value_of = Doing("calling getValue({!r})")
+    q_of = Doing("calling getQValue({!r}, {!r})")
+    policy_of = Doing("calling getPolicy({!r})")
     for state in states:
         shown = encode_state(state)
         if with_values:
-            value = ctx.call(f"calling getValue({state!r})", agent.getValue, state)
+            method = agent.getValue
+            value_of.args = (state,)
+            ctx.doing = value_of
+            value = method(state)
+            ctx.doing = None
             values.append([shown, encode_number(value)])
         for action in actions_of(state):
-            q = ctx.call(
-                f"calling getQValue({state!r}, {action!r})", agent.getQValue, state, action
-            )
+            method = agent.getQValue
+            q_of.args = (state, action)
+            ctx.doing = q_of
+            q = method(state, action)
+            ctx.doing = None
             qvalues.append([shown, action, encode_number(q)])
         if with_policy:
-            best = ctx.call(f"calling getPolicy({state!r})", agent.getPolicy, state)
+            method = agent.getPolicy
+            policy_of.args = (state,)
+            ctx.doing = policy_of
+            best = method(state)
+            ctx.doing = None
             policy.append([shown, encode_action(best)])
     return {"values": values, "qvalues": qvalues, "policy": policy}
 

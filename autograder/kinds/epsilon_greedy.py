@@ -85,7 +85,7 @@ def work(payload: dict, ctx) -> dict:
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     mdp = _common.build_gridworld(payload["environment"])
     agent = q_learning_replay.make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-    transitions = payload["transitions"]
+    transitions = q_learning_replay.decoded(payload["transitions"])
     q_learning_replay.replay(ctx, agent, transitions, 0, len(transitions))
     if payload["states"] is None:  # generation: the Q-values, to choose the states
         return _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
@@ -104,11 +104,16 @@ def work(payload: dict, ctx) -> dict:
     ]
     random.seed(payload["seed"])
     counts = []
+    doing = _common.Doing("calling getAction({!r})")
     for shown in payload["states"]:
         state = decode_state(shown)
+        doing.args = (state,)
         tally: dict = {}
         for _ in range(payload["calls"]):
-            action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)
+            method = agent.getAction
+            ctx.doing = doing
+            action = method(state)
+            ctx.doing = None
             key = action if isinstance(action, str) else describe_output(action)
             tally[key] = tally.get(key, 0) + 1
         counts.append([shown, tally])

@@ -66,19 +66,22 @@ def make_agent(ctx, cls, agent_spec: dict, action_fn):
     return ctx.call(f"constructing {cls.__name__}({shown})", lambda: cls(**arguments))
 
 
+def decoded(transitions) -> list:
+    """The recorded transitions with their states as agent code sees them (tuples),
+    decoded once per test, not at every checkpoint's replay."""
+    return [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in transitions]
+
+
 def replay(ctx, agent, transitions, start: int, stop: int) -> None:
+    """Feed ``agent`` the :func:`decoded` ``transitions[start:stop]`` through ``update``."""
+    doing = _common.Doing("calling update({!r}, {!r}, {!r}, {!r}) (update {})")
     for index in range(start, stop):
         state, action, next_state, reward = transitions[index]
-        state, next_state = decode_state(state), decode_state(next_state)
-        ctx.call(
-            f"calling update({state!r}, {action!r}, {next_state!r}, {reward!r}) "
-            f"(update {index + 1})",
-            agent.update,
-            state,
-            action,
-            next_state,
-            reward,
-        )
+        update = agent.update
+        doing.args = (state, action, next_state, reward, index + 1)
+        ctx.doing = doing
+        update(state, action, next_state, reward)
+        ctx.doing = None
 
 
 payload = _common.replay_payload
@@ -87,6 +90,7 @@ payload = _common.replay_payload
 def work(payload: dict, ctx) -> dict:
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
     mdp = _common.build_environment(payload["environment"])
+    transitions = decoded(payload["transitions"])
     outputs = []
     for after in payload["after"]:
         # A fresh agent per checkpoint, fed from the start and read once: reading can
@@ -94,7 +98,7 @@ def work(payload: dict, ctx) -> dict:
         # that has been read is never fed again.
         random.seed(payload["seed"])
         agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-        replay(ctx, agent, payload["transitions"], 0, after)
+        replay(ctx, agent, transitions, 0, after)
         output = _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
         if "extractor" in payload["agent"]:
             weights = ctx.call("calling getWeights()", agent.getWeights)

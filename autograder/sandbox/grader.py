@@ -701,6 +701,13 @@ def answer_bounds(message: dict, output_chars: int) -> dict:
     """``message`` with every string made safe for every report (a lone surrogate, which
     no report could encode, becomes U+FFFD) and cut to its bound; ValueError when it is
     nested too deep or holds too much. Walks without recursion, changing it in place."""
+    if not _within_bounds(message, output_chars):
+        _bound_walk(message, output_chars)
+    return _bound_error_texts(message)
+
+
+def _bound_walk(message: dict, output_chars: int) -> None:
+    """:func:`answer_bounds`'s changes to every string of ``message``, and its errors."""
     stack = [(message, 1)]
     count = 0
     while stack:
@@ -731,12 +738,56 @@ def answer_bounds(message: dict, output_chars: int) -> dict:
                 stack.append((value, depth + 1))
         for key, value in changed:
             container[key] = value
+
+
+def _bound_error_texts(message: dict) -> dict:
     error = message.get("error")
     if isinstance(error, dict):
         for name in ("message", "traceback"):
             if isinstance(error.get(name), str):
                 error[name] = clean_text(error[name], MESSAGE_CHARS)
     return message
+
+
+def _within_bounds(message: dict, output_chars: int) -> bool:
+    """Whether :func:`answer_bounds`'s walk would neither change ``message`` nor refuse
+    it: nesting and size within bounds, every name and string ASCII and within its
+    bound. The usual answer, looked at level by level at half the cost of that walk
+    (which makes the changes, and the error, when this says no)."""
+    count = len(message)
+    below = []
+    for name, value in message.items():
+        if len(name) > 200 or not name.isascii():
+            return False
+        kind = type(value)
+        if kind is str:
+            limit = output_chars + 1000 if name == "output" else TEXT_CHARS
+            if len(value) > limit or not value.isascii():
+                return False
+        elif kind is list or kind is dict:
+            below.append(value)
+    depth = 2
+    while below:
+        if depth > ANSWER_DEPTH:
+            return False
+        level, below = below, []
+        for container in level:
+            count += len(container)
+            if type(container) is dict:
+                for name in container:
+                    if len(name) > 200 or not name.isascii():
+                        return False
+                container = container.values()
+            for value in container:
+                kind = type(value)
+                if kind is list or kind is dict:
+                    below.append(value)
+                elif kind is str and (len(value) > TEXT_CHARS or not value.isascii()):
+                    return False
+        if count > ANSWER_ITEMS:
+            return False
+        depth += 1
+    return True
 
 
 def clean_text(text: str, limit: int) -> str:

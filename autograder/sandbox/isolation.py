@@ -156,10 +156,13 @@ def _process_table():
         for name in os.listdir("/proc"):
             if not name.isdigit():
                 continue
-            try:
-                with open(f"/proc/{name}/stat", "rb") as handle:
-                    data = handle.read()
-                fields = data[data.rindex(b")") + 2 :].split()
+            try:  # os.open and one read: half the cost of open() and its buffered file
+                fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
+                try:
+                    data = os.read(fd, 4096)
+                finally:
+                    os.close(fd)
+                fields = data[data.rindex(b")") + 2 :].split(None, 3)
                 table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
             except (OSError, ValueError, IndexError):
                 continue  # it ended while we looked
