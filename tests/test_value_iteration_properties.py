@@ -144,3 +144,28 @@ def test_the_graders_value_iteration_is_the_plain_definition_to_the_last_bit(
         }
     fast = _planning.value_iteration(mdp, discount, iterations)
     assert {s: repr(v) for s, v in fast.items()} == {s: repr(v) for s, v in values.items()}
+
+
+@given(grids(), st.floats(0, 0.5), discounts, st.integers(20, 120))
+def test_the_graders_value_iteration_stops_early_only_at_an_exact_fixed_point(
+    rows, noise, discount, iterations
+):
+    """Stopping once a round changes nothing (design note 84) gives the values of every
+    round run, to the last bit: a stop at a tolerance would not."""
+    from autograder.kinds import _planning
+
+    mdp = Gridworld(rows, noise=noise)
+    values = {state: 0.0 for state in mdp.getStates()}
+    for _ in range(iterations):
+        values = {
+            state: max(
+                (
+                    _planning.q_value(mdp, values, state, action, discount)
+                    for action in mdp.getPossibleActions(state)
+                ),
+                default=0.0,
+            )
+            for state in mdp.getStates()
+        }
+    fast = _planning.value_iteration(mdp, discount, iterations)
+    assert {s: repr(v) for s, v in fast.items()} == {s: repr(v) for s, v in values.items()}

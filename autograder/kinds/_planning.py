@@ -20,7 +20,10 @@ def value_iteration(mdp, discount: float, iterations: int) -> dict:
     """Batch value iteration: ``iterations`` rounds from V = 0. The MDP's transitions and
     rewards are read once; each Q-value adds the same terms in the same order as
     :func:`q_value`, and the best is kept as ``max`` keeps it, so the values are the same
-    to the last bit."""
+    to the last bit. A round that changes nothing ends the rounds: each round is the same
+    function of the last one's values, so every later round would give them again. (No
+    value is ever -0.0, as every Q-value starts from the integer 0, and a NaN never
+    equals itself: ``==`` with the same type is the bits' equality here.)"""
     model = []
     for state in mdp.getStates():
         actions = []
@@ -40,6 +43,8 @@ def value_iteration(mdp, discount: float, iterations: int) -> dict:
                 if best is None or q > best:
                     best = q
             fresh[state] = 0.0 if best is None else best
+        if fresh == values and all(type(fresh[s]) is type(values[s]) for s in fresh):
+            break  # a fixed point, to the last bit
         values = fresh
     return values
 

@@ -1,0 +1,205 @@
+"""What a test costs beyond agent code's own work (issue 17), cut without changing a
+verdict: the answer's bounds, the states' encoding, the worker's notes of what runs, the
+process table (design notes 84 to 86)."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from autograder import kinds, protocol
+from autograder.sandbox import child, grader, isolation
+
+from .conftest import ROOT
+
+# -- the answer's bounds: the quick look and the walk agree --------------------------
+texts = st.one_of(
+    st.text(alphabet='ab"\\ ', max_size=5),
+    st.sampled_from(["\ud800", "a\udfffb", "\u00e9t\u00e9", "\u202e"]),  # a lone surrogate
+    st.integers(0, 2).map(lambda extra: "x" * (grader.TEXT_CHARS - 1 + extra)),
+    st.integers(0, 2).map(lambda extra: "k" * (199 + extra)),
+)
+leaves = st.one_of(st.none(), st.booleans(), st.integers(), st.floats(), texts)
+values = st.recursive(
+    leaves,
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(texts, inner, max_size=3)),
+    max_leaves=30,
+)
+
+
+def _walked(message: dict, output_chars: int):
+    """The answer as the exact walk alone leaves it (or the error it raises)."""
+    try:
+        grader._bound_walk(message, output_chars)
+    except ValueError as error:
+        return ("refused", str(error))
+    return grader._bound_error_texts(message)
+
+
+def _bounded(message: dict, output_chars: int):
+    try:
+        return grader.answer_bounds(message, output_chars)
+    except ValueError as error:
+        return ("refused", str(error))
+
+
+def _nested(depth: int):
+    value: object = "x"
+    for _ in range(depth):
+        value = [value]
+    return value
+
+
+@given(
+    values,
+    st.one_of(st.just(""), texts, st.integers(0, 2).map(lambda n: "o" * (1099 + n))),
+    st.sampled_from([100, 8000, 20_000]),
+    st.integers(grader.ANSWER_DEPTH - 3, grader.ANSWER_DEPTH + 1),
+)
+def test_the_quick_look_at_an_answer_changes_and_refuses_what_the_walk_does(
+    result, output, output_chars, depth
+):
+    for message in (
+        {"ok": True, "result": result, "output": output},
+        {"ok": False, "error": {"message": output, "traceback": result}, "output": result},
+        {"ok": True, "result": [_nested(depth - 2), result]},
+    ):
+        expected = _walked(copy.deepcopy(message), output_chars)
+        assert repr(_bounded(copy.deepcopy(message), output_chars)) == repr(expected)
+
+
+def test_the_quick_look_leaves_the_walk_a_large_answer():
+    wide = {"ok": True, "result": [[0.5] * 1000] * (grader.ANSWER_ITEMS // 1000 + 1)}
+    assert not grader._within_bounds(wide, 100)
+    with pytest.raises(ValueError, match="larger than"):
+        grader.answer_bounds(wide, 100)
+
+
+# -- states: the grid cell's short path is the general rule ----------------------------
+states = st.recursive(
+    st.one_of(st.integers(), st.booleans(), st.text(max_size=3), st.floats(allow_nan=False)),
+    lambda inner: st.lists(inner, max_size=3),
+    max_leaves=6,
+)
+
+
+def _decode(state):
+    return tuple(_decode(part) for part in state) if isinstance(state, list) else state
+
+
+def _encode(state):
+    return [_encode(part) for part in state] if isinstance(state, tuple) else state
+
+
+@given(states)
+def test_states_decode_and_encode_as_the_general_rule_says(state):
+    decoded = protocol.decode_state(state)
+    assert repr(decoded) == repr(_decode(state))
+    assert repr(protocol.encode_state(decoded)) == repr(_encode(decoded))
+
+
+@given(st.one_of(st.floats(), st.integers(), st.booleans(), st.none(), st.text(max_size=3)))
+def test_numbers_encode_as_before(value):
+    import math
+    import numbers
+
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
+        number = float(value)
+        expected = number if math.isfinite(number) else {"__nonfinite__": repr(number)}
+    else:
+        expected = {"__type__": type(value).__name__, "repr": repr(value)}
+    assert repr(protocol.encode_number(value)) == repr(expected)
+
+
+# -- the worker's note of the call that failed ------------------------------------------
+def _failure(tmp_path, files: dict, test_file: str) -> str:
+    """The message the worker gives for the exception ``work`` raises on ``test_file``
+    with the agent files ``files`` (this process plays the worker)."""
+    folder = tmp_path / "agent"
+    folder.mkdir()
+    for name, source in files.items():
+        (folder / name).write_text(source, encoding="utf-8")
+    with open(os.path.join(ROOT, "test_cases", test_file), encoding="utf-8") as handle:
+        data = json.load(handle)
+    kind = kinds.get(data["kind"])
+    context = child.Context(str(folder))
+    with pytest.raises(Exception) as raised:
+        kinds.run_work(data["kind"], json.loads(json.dumps(kind.payload(data))), context)
+    return child._describe_error(raised.value, context)["message"]
+
+
+LEARNER = """
+class QLearningAgent:
+    def __init__(self, **args):
+        self.updates = 0
+    def update(self, state, action, nextState, reward):
+        self.updates += 1
+        if self.updates == 3:
+            raise ValueError("the third")
+    def getValue(self, state):
+        return 0.0
+    def getQValue(self, state, action):
+        return 0.0
+    def getPolicy(self, state):
+        return None
+"""
+
+
+def test_a_failed_update_is_named_with_its_arguments_and_number(tmp_path):
+    message = _failure(tmp_path, {"qlearningAgents.py": LEARNER}, "q6/02-tiny-column.json")
+    path = os.path.join(ROOT, "test_cases", "q6", "02-tiny-column.json")
+    with open(path, encoding="utf-8") as handle:
+        state, action, next_state, reward = json.load(handle)["transitions"][2]
+    state, next_state = tuple(state), tuple(next_state)
+    assert message == (
+        f"ValueError: the third (while calling update({state!r}, {action!r}, "
+        f"{next_state!r}, {reward!r}) (update 3))"
+    )
+
+
+PLANNER = """
+class ValueIterationAgent:
+    def __init__(self, mdp, discount, iterations):
+        self.mdp = mdp
+    def getValue(self, state):
+        return 0.0
+    def getQValue(self, state, action):
+        if state == (0, 1) and action == "south":
+            raise KeyError(state)
+        return 0.0
+    def getPolicy(self, state):
+        return None
+"""
+
+
+def test_a_failed_reading_is_named_with_its_method_and_arguments(tmp_path):
+    message = _failure(tmp_path, {"valueIterationAgents.py": PLANNER}, "q1/01-tiny-column.json")
+    assert message == "KeyError: (0, 1) (while calling getQValue((0, 1), 'south'))"
+
+
+def test_a_method_the_agent_lacks_is_missing_where_the_reading_began(tmp_path):
+    lacking = PLANNER.replace("def getValue", "def notGetValue")
+    message = _failure(tmp_path, {"valueIterationAgents.py": lacking}, "q1/01-tiny-column.json")
+    assert message.startswith("AttributeError: ")
+    assert message.endswith("(while reading the agent after 0 iterations)")
+
+
+# -- the process table -------------------------------------------------------------------
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_the_process_table_finds_what_a_process_started_below_it():
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        table = isolation._process_table()
+        assert table is not None and table[sleeper.pid][1] == os.getpid()
+        assert table[os.getpid()][2] == os.getpgid(0)
+        assert sleeper.pid in isolation.strays(os.getpid(), group=False)
+    finally:
+        sleeper.kill()
+        sleeper.wait()
