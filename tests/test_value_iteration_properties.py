@@ -150,7 +150,7 @@ def test_the_graders_value_iteration_is_the_plain_definition_to_the_last_bit(
 def test_the_graders_value_iteration_stops_early_only_at_an_exact_fixed_point(
     rows, noise, discount, iterations
 ):
-    """Stopping once a round changes nothing (design note 84) gives the values of every
+    """Stopping once a round changes nothing (design note 85) gives the values of every
     round run, to the last bit: a stop at a tolerance would not."""
     from autograder.kinds import _planning
 
