@@ -111,6 +111,7 @@ class Session:
         self.hung_modules: dict[str, float] = {}  # agent files that loaded past a limit
         self.on_progress = on_progress  # (test, progress or None, elapsed_s), as it runs
         self.answers: list = []  # the current test's checked answers, in order
+        self.following: TestCase | None = None  # the test to run next, if it may go ahead
 
     @property
     def hide_expected(self) -> bool:
@@ -118,6 +119,11 @@ class Session:
 
     def begin_question(self) -> None:
         self.question_timed_out = False
+
+    def follows(self, test: TestCase | None) -> None:
+        """``test`` runs after the current one (in the same question): its request may go
+        to the worker as soon as the current one's answer has come (None: it may not)."""
+        self.following = test
 
     def begin_test(self, test) -> None:
         self.current = test
@@ -159,7 +165,9 @@ class Session:
                 return self.accept(test, _error_response("timeout", self.budget.message))
         if self.hung_modules:
             request["skip_modules"] = dict(self.hung_modules)
-        response = self.worker.call(request, wall, cpu_s=limit, on_progress=self._progress_of(test))
+        response = self.worker.call(
+            request, wall, cpu_s=limit, on_progress=self._progress_of(test), ahead=self._ahead(test)
+        )
         error = response.get("error") if not response.get("ok") else None
         if isinstance(error, dict) and error.get("class") in OUT_OF_TIME:
             if capped:
@@ -174,6 +182,30 @@ class Session:
                         "earlier test of this question ran out of time"
                     )
         return self.accept(test, response)
+
+    def _ahead(self, test: TestCase):
+        """What sends the following test's first request ahead (every kind's ``grade``
+        first runs its ``payload``), or None. Not when a run budget is near: its time
+        would be taken before it is known whether the test runs at all."""
+        following, self.following = self.following, None
+        if following is None or following is test:
+            return None
+
+        def send() -> None:
+            try:
+                payload = kinds.get(following.kind).payload(following.data)
+            except Exception:  # the grader's fault, told when the test itself runs
+                return
+            request = {"kind": following.kind, "payload": payload}
+            if self.hung_modules:
+                request["skip_modules"] = dict(self.hung_modules)
+            limit = self.timeout_for(following)
+            wall = wall_limit(limit) if self.worker.limits_cpu_time else limit
+            if self.budget is not None and self.budget.remaining() < 2 * wall + 1:
+                return
+            self.worker.send_ahead(request, wall, cpu_s=limit)
+
+        return send
 
     def accept(self, test: TestCase, response) -> dict:
         kind = kinds.get(test.kind)
@@ -291,7 +323,7 @@ def grade_question(
     pictured = [False]  # one picture per question: its first failed grid test
     budget = getattr(session, "budget", None)
     _hook(session, "begin_question")()
-    for test in question.tests:
+    for index, test in enumerate(question.tests):
         test_started = time.perf_counter()
         out_of_budget = False
         if skip_reason:
@@ -301,6 +333,8 @@ def grade_question(
             outcome, out_of_budget = Outcome(False, budget.message), True
         else:
             _hook(session, "begin_test")(test)
+            following = question.tests[index + 1] if index + 1 < len(question.tests) else None
+            _hook(session, "follows")(following)
             outcome = judge(test, session)
             if budget is not None and getattr(session, "budget_reached", False):
                 outcome, out_of_budget = Outcome(False, budget.message, outcome.output), True

@@ -18,6 +18,7 @@ from autograder import kinds, protocol
 from autograder.sandbox import child, grader, isolation
 
 from .conftest import ROOT
+from .strategies import grids
 
 # -- the answer's bounds: the quick look and the walk agree --------------------------
 texts = st.one_of(
@@ -203,3 +204,122 @@ def test_the_process_table_finds_what_a_process_started_below_it():
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+# -- the next test's request, sent while the grader judges ---------------------------------
+def _analysis_request(name: str) -> dict:
+    with open(os.path.join(ROOT, "test_cases", "q3", name), encoding="utf-8") as handle:
+        data = json.load(handle)
+    return {"kind": data["kind"], "payload": kinds.get(data["kind"]).payload(data)}
+
+
+def _counting_sends(worker) -> list:
+    sent: list = []
+    send = worker._send
+
+    def counted(request, deadline, timeout):
+        sent.append(request["payload"]["function"])
+        return send(request, deadline, timeout)
+
+    worker._send = counted
+    return sent
+
+
+def test_a_request_sent_ahead_is_sent_once_and_answered_as_if_asked():
+    first, second = _analysis_request("01-question3a.json"), _analysis_request("02-question3b.json")
+    with grader.Worker(os.path.join(ROOT, "reference")) as worker:
+        plain = worker.call(second, timeout=60)
+        sent = _counting_sends(worker)
+        worker.call(first, timeout=60, ahead=lambda: worker.send_ahead(second, 60))
+        ahead = worker.call(second, timeout=60)
+    assert sent == ["question3a", "question3b"]
+    assert ahead["ok"] and ahead["result"] == plain["result"]
+
+
+def test_a_request_sent_ahead_that_no_one_asks_for_is_dropped():
+    first, second = _analysis_request("01-question3a.json"), _analysis_request("02-question3b.json")
+    with grader.Worker(os.path.join(ROOT, "reference")) as worker:
+        plain = worker.call(second, timeout=60)
+        sent = _counting_sends(worker)
+        worker.send_ahead(first, 60)
+        answer = worker.call(second, timeout=60)
+    assert sent == ["question3a", "question3b"]
+    assert answer["ok"] and answer["result"] == plain["result"]
+
+
+def test_an_answer_that_came_in_time_counts_however_late_the_grader_looks():
+    import time
+
+    request = _analysis_request("01-question3a.json")
+    with grader.Worker(os.path.join(ROOT, "reference")) as worker:
+        worker.call(request, timeout=60)  # started, its hello read
+        worker.send_ahead(request, 3.0)
+        time.sleep(4.0)  # the grader judged the last test this long
+        answer = worker.call(request, timeout=3.0)
+    assert answer["ok"], answer
+
+
+def test_a_grade_sends_each_request_once_and_decides_as_without_sending_ahead(monkeypatch):
+    from autograder import discovery, grading
+
+    questions = discovery.discover(os.path.join(ROOT, "test_cases"), ["q2", "q3"])
+    options = grading.Options(os.path.join(ROOT, "reference"), pictures_dir=None)
+    sends: list = []
+    plain_send = grader.Worker._send
+
+    def counted(self, request, deadline, timeout):
+        sends.append(request["payload"]["function"])
+        return plain_send(self, request, deadline, timeout)
+
+    went_ahead: list = []
+    plain_ahead = grader.Worker.send_ahead
+
+    def counted_ahead(self, request, *args, **kwargs):
+        plain_ahead(self, request, *args, **kwargs)
+        if self._ahead is not None:
+            went_ahead.append(request["payload"]["function"])
+
+    monkeypatch.setattr(grader.Worker, "_send", counted)
+    monkeypatch.setattr(grader.Worker, "send_ahead", counted_ahead)
+    ahead = grading.grade(questions, options)
+    assert went_ahead == [f"question3{letter}" for letter in "bcde"]  # q3's after the first
+    asked = list(sends)
+    monkeypatch.setattr(grader.Worker, "send_ahead", lambda self, *args, **kwargs: None)
+    sends.clear()
+    plain = grading.grade(questions, options)
+    assert asked == sends  # the same requests, once each
+    assert len(asked) == 6
+
+    def verdicts(report):
+        return [(t.id, t.passed, t.score, t.message) for q in report.questions for t in q.tests]
+
+    assert verdicts(ahead) == verdicts(plain)
+
+
+# -- gridworlds of the same cells share the outcomes of their moves ------------------------
+def _outcomes(mdp) -> dict:
+    return {
+        (state, action): mdp.getTransitionStatesAndProbs(state, action)
+        for state in mdp.getStates()
+        for action in mdp.getPossibleActions(state)
+    }
+
+
+def _computed(mdp) -> dict:
+    return {key: list(mdp._compute_transitions(*key)) for key in _outcomes(mdp)}
+
+
+@given(grids(), st.sampled_from([0.0, 0.1, 0.2, 0.5]), st.sampled_from([0.0, 0.3]))
+def test_gridworlds_of_the_same_cells_give_the_outcomes_each_computes(rows, noise, other):
+    from environments.gridworld import Gridworld
+
+    first, second = Gridworld(rows, noise=noise), Gridworld(rows, noise=noise)
+    assert _outcomes(first) == _computed(first)
+    for outcomes in _outcomes(first).values():
+        outcomes.append(("spoiled", 1.0))  # a list of the caller's own
+    assert _outcomes(second) == _computed(second)
+    second.setNoise(other)
+    assert _outcomes(second) == _computed(second)
+    third = Gridworld(rows, noise=other)
+    assert _outcomes(third) == _computed(third) == _outcomes(second)
+    assert _outcomes(first) == _computed(first)

@@ -16,9 +16,14 @@ class ChannelClosed(EOFError):
     pass
 
 
-def send(stream, message) -> None:
+def encode(message) -> bytes:
+    """``message`` framed: its length, then its JSON."""
     body = json.dumps(message, separators=(",", ":")).encode("utf-8")
-    stream.write(_HEADER.pack(len(body)) + body)
+    return _HEADER.pack(len(body)) + body
+
+
+def send(stream, message) -> None:
+    stream.write(encode(message))
     stream.flush()
 
 

@@ -301,13 +301,15 @@ class Worker:
             self.user = (self.slot.uid, self.slot.gid)
         self.process: subprocess.Popen[bytes] | None = None
         self._requests: IO[bytes] | None = None
-        self._responses: queue.Queue[tuple[str, Any]] = queue.Queue()  # a new one per worker
+        # (kind, message, when it came): a new queue per worker
+        self._responses: queue.Queue[tuple[str, Any, float]] = queue.Queue()
         self._stderr: _Tail | None = None
         self._cpu_limit: float | None = None
         self._job: Any = None  # isolation.windows_job's (Windows)
         self._watch: isolation.MemoryWatch | None = None
         self.enforced: set[str] | None = None  # what the last worker said it enforces
         self.loading = None  # the agent file the worker said it is loading, if any
+        self._ahead: _Ahead | None = None  # a request sent before it was asked for
 
     @staticmethod
     def _framework_for(slot: Slot) -> str:
@@ -346,6 +348,7 @@ class Worker:
             **options,
         )
         self._job = None
+        self._ahead = None
         if self.platform.job_objects:  # pragma: no cover - Windows only
             self._job = isolation.windows_job(
                 process.pid, self.limits.memory_mb, self.limits.processes
@@ -393,47 +396,64 @@ class Worker:
         cpu_s: float | None = None,
         on_progress=None,
         start_timeout: float = START_TIMEOUT_S,
+        ahead=None,
     ) -> dict:
         """Send one request; the worker's response, or an error response of our own.
 
         The time limit starts when the worker is ready (a new one first says hello,
         within ``start_timeout``). ``on_progress(progress, elapsed_s)`` is called with
         each checked progress message (see :func:`channel.read_progress`) and at least
-        every ``channel.PROGRESS_EVERY_S`` with None while the test runs."""
-        failed = self.ready(start_timeout)
-        if failed is not None:
-            return failed
-        self._cpu_limit = cpu_s if cpu_s is not None else timeout
-        request = dict(request, cpu_s=self._cpu_limit)
-        self.loading = None
-        started = time.monotonic()
-        deadline = started + timeout  # writing the request counts too
-        sent = self._send(request, deadline, timeout)
-        if sent is not None:
-            return sent
+        every ``channel.PROGRESS_EVERY_S`` with None while the test runs. A request
+        :meth:`send_ahead` sent is not sent again: its answer is awaited (by the clock of
+        its sending). ``ahead()``, once the answer has come and the test's strays are
+        stopped, may send the next test's request ahead, while the grader judges."""
+        sent_ahead, self._ahead = self._ahead, None
+        if sent_ahead is not None and sent_ahead.request == request and self.process is not None:
+            started = sent_ahead.started
+            deadline = min(sent_ahead.deadline, time.monotonic() + timeout)
+            self._cpu_limit = sent_ahead.cpu_s
+        else:
+            if sent_ahead is not None:
+                self._drop(sent_ahead)
+            failed = self.ready(start_timeout)
+            if failed is not None:
+                return failed
+            self._cpu_limit = cpu_s if cpu_s is not None else timeout
+            self.loading = None
+            started = time.monotonic()
+            deadline = started + timeout  # writing the request counts too
+            sent = self._send(dict(request, cpu_s=self._cpu_limit), deadline, timeout)
+            if sent is not None:
+                return sent
         while True:
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            try:  # what came before the deadline counts, however late the grader looks
+                kind, response, came = self._responses.get_nowait()
+            except queue.Empty:
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    self.stop()
+                    return self._timed_out(timeout)
+                wait = remaining
+                if self._watch is not None:
+                    wait = min(wait, self._watch.every)
+                if on_progress is not None:
+                    wait = min(wait, channel.PROGRESS_EVERY_S)
+                try:
+                    kind, response, came = self._responses.get(timeout=wait)
+                except queue.Empty:
+                    if self._watch is not None and self._watch.over(self.limits.memory_mb << 20):
+                        self.stop()
+                        return _error(
+                            "memory_limit",
+                            f"the agent used more than the memory limit of "
+                            f"{self.limits.memory_mb} MB (the grader stopped it)",
+                        )
+                    if on_progress is not None:
+                        on_progress(None, time.monotonic() - started)
+                    continue
+            if came > deadline:
                 self.stop()
                 return self._timed_out(timeout)
-            wait = remaining
-            if self._watch is not None:
-                wait = min(wait, self._watch.every)
-            if on_progress is not None:
-                wait = min(wait, channel.PROGRESS_EVERY_S)
-            try:
-                kind, response = self._responses.get(timeout=wait)
-            except queue.Empty:
-                if self._watch is not None and self._watch.over(self.limits.memory_mb << 20):
-                    self.stop()
-                    return _error(
-                        "memory_limit",
-                        f"the agent used more than the memory limit of {self.limits.memory_mb}"
-                        " MB (the grader stopped it)",
-                    )
-                if on_progress is not None:
-                    on_progress(None, time.monotonic() - started)
-                continue
             if kind == "closed":
                 return self._died()
             if kind == "malformed" or not isinstance(response, dict):
@@ -456,7 +476,50 @@ class Worker:
             except ValueError as error:
                 return _error("malformed", f"the answer of agent code is {error}")
             self._end_of_test(response)
+            if ahead is not None and response.get("ok") is True:
+                ahead()
             return response
+
+    def send_ahead(self, request: dict, timeout: float, cpu_s: float | None = None) -> None:
+        """Send ``request`` now, before :meth:`call` asks for it, to a worker that is
+        ready and idle: it runs while the grader judges the last answer. The worker sees
+        the requests in the same order either way; its time limits start now. Nothing is
+        sent where the grader watches the worker's memory (it watches only in
+        :meth:`call`), or when the request cannot be written (the next call starts a new
+        worker, as it would have)."""
+        process = self.process
+        if self._ahead is not None or self._watch is not None or self.enforced is None:
+            return
+        if process is None or process.poll() is not None:
+            return
+        cpu = cpu_s if cpu_s is not None else timeout
+        started = time.monotonic()
+        deadline = started + timeout
+        self.loading = None
+        if self._send(dict(request, cpu_s=cpu), deadline, timeout) is None:
+            self._ahead = _Ahead(request, started, deadline, cpu)
+        else:
+            self.stop()
+
+    def _drop(self, sent: _Ahead) -> None:
+        """Wait for the answer to a request sent ahead that no call asked for, and drop
+        it (stopping the test's strays); a worker that does not answer in time is
+        stopped."""
+        while True:
+            try:
+                kind, message, came = self._responses.get(
+                    timeout=max(0.0, sent.deadline - time.monotonic())
+                )
+            except queue.Empty:
+                self.stop()
+                return
+            if came > sent.deadline or kind != "message" or not isinstance(message, dict):
+                self.stop()
+                return
+            if "hello" in message or channel.is_progress(message):
+                continue
+            self._end_of_test({})
+            return
 
     def start(self) -> None:
         """Start a worker process now, if none runs, without waiting for it: it boots
@@ -485,7 +548,9 @@ class Worker:
         deadline = time.monotonic() + limit
         while True:
             try:
-                kind, message = self._responses.get(timeout=max(0.0, deadline - time.monotonic()))
+                kind, message, _came = self._responses.get(
+                    timeout=max(0.0, deadline - time.monotonic())
+                )
             except queue.Empty:
                 self.stop()
                 return _error(
@@ -525,6 +590,8 @@ class Worker:
         """Write the request before ``deadline`` (a worker that stopped reading, with its
         pipe made small, would block a plain write forever): None once written, else the
         error response."""
+        if os.name == "posix":
+            return self._send_without_thread(request, deadline, timeout)
         done, failed = threading.Event(), []
 
         def write():
@@ -540,6 +607,28 @@ class Worker:
             self.stop()  # closing the pipe ends the write
             return self._timed_out(timeout)
         return self._died() if failed else None
+
+    def _send_without_thread(self, request: dict, deadline: float, timeout: float):
+        """POSIX: :meth:`_send` with the pipe's end made non-blocking, waiting in select
+        for room, without a thread per request."""
+        import select
+
+        assert self._requests is not None  # a started worker's pipe
+        data = memoryview(channel.encode(request))
+        try:
+            fd = self._requests.fileno()
+            os.set_blocking(fd, False)
+            while data:
+                try:
+                    data = data[os.write(fd, data) :]
+                except BlockingIOError:
+                    remaining = deadline - time.monotonic()
+                    if remaining <= 0 or not select.select([], [fd], [], remaining)[1]:
+                        self.stop()  # a worker that stopped reading
+                        return self._timed_out(timeout)
+        except (OSError, ValueError):  # a closed pipe: the worker died
+            return self._died()
+        return None
 
     def _end_of_test(self, response: dict) -> None:
         """Stop whatever agent code started during the test (POSIX); the test's output
@@ -597,6 +686,7 @@ class Worker:
 
     def stop(self) -> None:
         process, self.process = self.process, None
+        self._ahead = None
         private = self.slot is not None and self.slot.private
         if process is not None and process.poll() is None:
             if self.platform.process_groups and not private:  # before they are lost
@@ -629,6 +719,18 @@ class Worker:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class _Ahead:
+    """A request :meth:`Worker.send_ahead` sent: what, when, its deadline, its CPU limit."""
+
+    __slots__ = ("request", "started", "deadline", "cpu_s")
+
+    def __init__(self, request: dict, started: float, deadline: float, cpu_s: float):
+        self.request = request
+        self.started = started
+        self.deadline = deadline
+        self.cpu_s = cpu_s
 
 
 class _Tail:
@@ -677,15 +779,17 @@ def _error(error_class: str, message: str, **more) -> dict:
 
 
 def _pump(stream, sink: queue.Queue) -> None:
-    """Read the worker's messages into ``sink`` as ``(kind, message)``: ``"message"``,
-    then ``"malformed"`` (with the reason) or ``"closed"`` when reading ends."""
+    """Read the worker's messages into ``sink`` as ``(kind, message, when it came)``:
+    ``"message"``, then ``"malformed"`` (with the reason) or ``"closed"`` when reading
+    ends."""
     try:
         while True:
-            sink.put(("message", channel.receive(stream)))
+            message = channel.receive(stream)
+            sink.put(("message", message, time.monotonic()))
     except (channel.ChannelClosed, OSError):
-        sink.put(("closed", None))
+        sink.put(("closed", None, time.monotonic()))
     except Exception as error:  # not JSON, too large, nested past the decoder's depth
-        sink.put(("malformed", f"{type(error).__name__}: {str(error)[:200]}"))
+        sink.put(("malformed", f"{type(error).__name__}: {str(error)[:200]}", time.monotonic()))
     finally:
         stream.close()
 
