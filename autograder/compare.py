@@ -86,18 +86,19 @@ def compare_checkpoint(expected: dict, actual: dict, tolerance, order=ORDER) -> 
     """Every difference between a checkpoint's expectations and indexed outputs, the
     lists compared in ``order`` (the first difference is the one a report shows)."""
     found: dict[str, list[Mismatch]] = {name: [] for name in ORDER}
+    absolute, relative = tolerance
     mismatches = found["values"]
-    for entry in expected.get("values", []):
+    for entry in expected.get("values", []):  # close(), written out: the hot loop
         key = decode_state(entry["state"])
-        got = actual["values"].get(key, MISSING)
-        if not close(got, entry["value"], tolerance):
-            mismatches.append(Mismatch("value", key, None, entry["value"], got))
+        got, want = actual["values"].get(key, MISSING), entry["value"]
+        if not (isinstance(got, float) and abs(got - want) <= max(absolute, relative * abs(want))):
+            mismatches.append(Mismatch("value", key, None, want, got))
     mismatches = found["qvalues"]
     for entry in expected.get("qvalues", []):
         key = (decode_state(entry["state"]), entry["action"])
-        got = actual["qvalues"].get(key, MISSING)
-        if not close(got, entry["value"], tolerance):
-            mismatches.append(Mismatch("qvalue", key[0], key[1], entry["value"], got))
+        got, want = actual["qvalues"].get(key, MISSING), entry["value"]
+        if not (isinstance(got, float) and abs(got - want) <= max(absolute, relative * abs(want))):
+            mismatches.append(Mismatch("qvalue", key[0], key[1], want, got))
     mismatches = found["policy"]
     for entry in expected.get("policy", []):
         key = decode_state(entry["state"])
