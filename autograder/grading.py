@@ -190,6 +190,8 @@ class Session:
         following, self.following = self.following, None
         if following is None or following is test:
             return None
+        if getattr(kinds.get(test.kind), "JUDGED_ALONE", False):
+            return None  # its judging steps the physics: no thread of ours may run meanwhile
 
         def send() -> None:
             try:

@@ -35,12 +35,6 @@ OPEN = "_"
 START = "S"
 
 # Rows from top to bottom, in the text notation of grid files.
-# What every Gridworld of the same cells computed: cells -> {(noise, state, action):
-# outcomes}. A grader builds a fresh MDP for each checkpoint of a test (an agent may change
-# the one it is given); the outcomes of a move depend on the cells and the noise alone.
-_SHARED_TRANSITIONS: dict = {}
-_SHARED_GRIDS = 64  # grids kept; more, and the table starts again
-
 LAYOUTS = {
     "BookGrid": ["_ _ _ 1", "_ # _ -1", "S _ _ _"],
     "BridgeGrid": [
@@ -196,10 +190,6 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         }
         self._actions[TERMINAL_STATE] = ()
         self._transitions: dict = {}
-        cells_key = tuple(tuple(row) for row in self.rows)
-        if cells_key not in _SHARED_TRANSITIONS and len(_SHARED_TRANSITIONS) >= _SHARED_GRIDS:
-            _SHARED_TRANSITIONS.clear()
-        self._shared = _SHARED_TRANSITIONS.setdefault(cells_key, {})
 
     # -- the grid ------------------------------------------------------------------
     def cell(self, x: int, y: int):
@@ -238,11 +228,7 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         key = (state, action)
         cached = self._transitions.get(key)
         if cached is None:
-            shared = (self.noise, state, action)
-            cached = self._shared.get(shared)
-            if cached is None:
-                cached = self._shared[shared] = tuple(self._compute_transitions(state, action))
-            self._transitions[key] = cached
+            cached = self._transitions[key] = tuple(self._compute_transitions(state, action))
         return list(cached)
 
     def _compute_transitions(self, state, action):

@@ -18,7 +18,6 @@ from autograder import kinds, protocol
 from autograder.sandbox import child, grader, isolation
 
 from .conftest import ROOT
-from .strategies import grids
 
 # -- the answer's bounds: the quick look and the walk agree --------------------------
 texts = st.one_of(
@@ -294,32 +293,3 @@ def test_a_grade_sends_each_request_once_and_decides_as_without_sending_ahead(mo
         return [(t.id, t.passed, t.score, t.message) for q in report.questions for t in q.tests]
 
     assert verdicts(ahead) == verdicts(plain)
-
-
-# -- gridworlds of the same cells share the outcomes of their moves ------------------------
-def _outcomes(mdp) -> dict:
-    return {
-        (state, action): mdp.getTransitionStatesAndProbs(state, action)
-        for state in mdp.getStates()
-        for action in mdp.getPossibleActions(state)
-    }
-
-
-def _computed(mdp) -> dict:
-    return {key: list(mdp._compute_transitions(*key)) for key in _outcomes(mdp)}
-
-
-@given(grids(), st.sampled_from([0.0, 0.1, 0.2, 0.5]), st.sampled_from([0.0, 0.3]))
-def test_gridworlds_of_the_same_cells_give_the_outcomes_each_computes(rows, noise, other):
-    from environments.gridworld import Gridworld
-
-    first, second = Gridworld(rows, noise=noise), Gridworld(rows, noise=noise)
-    assert _outcomes(first) == _computed(first)
-    for outcomes in _outcomes(first).values():
-        outcomes.append(("spoiled", 1.0))  # a list of the caller's own
-    assert _outcomes(second) == _computed(second)
-    second.setNoise(other)
-    assert _outcomes(second) == _computed(second)
-    third = Gridworld(rows, noise=other)
-    assert _outcomes(third) == _computed(third) == _outcomes(second)
-    assert _outcomes(first) == _computed(first)
