@@ -1,6 +1,6 @@
 """What a test costs beyond agent code's own work (issue 17), cut without changing a
 verdict: the answer's bounds, the states' encoding, the worker's notes of what runs, the
-process table (design notes 85 and 86)."""
+process table, the next request sent while the grader judges (design notes 85 to 87)."""
 
 from __future__ import annotations
 

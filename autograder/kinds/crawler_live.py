@@ -129,7 +129,7 @@ def replay_evaluation(environment: dict, actions: list, count: int):
 
 
 # The grader steps the physics itself to judge (replay_evaluation): no request goes to
-# the worker meanwhile (design note 86), since a thread of the grader that runs while
+# the worker meanwhile (design note 87), since a thread of the grader that runs while
 # Chipmunk steps, without the GIL, may collect an earlier robot and abort the grader.
 JUDGED_ALONE = True
 
