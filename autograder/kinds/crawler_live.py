@@ -14,6 +14,7 @@ deterministic) and measures the velocity itself.
 
 from __future__ import annotations
 
+import gc
 import random
 
 from autograder.display import describe_output
@@ -145,6 +146,10 @@ def grade(test, session) -> Outcome:
         velocity, bad = replay_evaluation(
             data["environment"], result["actions"], data["eval_actions"]
         )
+        # The robots of the replay go now, here: pymunk frees an object with C calls that
+        # release the GIL, so a space left to the collector of another thread (the reader
+        # of the worker's messages) could be freed while this thread frees its parts.
+        gc.collect()
     if velocity is None:
         return Outcome(
             False,
