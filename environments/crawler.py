@@ -75,11 +75,25 @@ class CrawlerStateSpace:
     def __init__(self, arm_buckets: int = ARM_BUCKETS, hand_buckets: int = HAND_BUCKETS):
         self.arm_buckets = arm_buckets
         self.hand_buckets = hand_buckets
+        # Every state's legal actions and successors, computed once: agents ask for the
+        # legal actions several times per step (one tuple, shared: it cannot change).
+        self._legal = {state: self._actions_of(state) for state in self.getStates()}
+        self._next = {
+            (state, action): self._successor(state, action)
+            for state, actions in self._legal.items()
+            for action in actions
+        }
 
     def getStates(self):
         return [(a, h) for a in range(self.arm_buckets) for h in range(self.hand_buckets)]
 
     def getPossibleActions(self, state):
+        try:
+            return self._legal[state]
+        except (KeyError, TypeError):  # not a state of this space (or unhashable)
+            return self._actions_of(state)
+
+    def _actions_of(self, state):
         arm, hand = state
         actions = []
         if arm < self.arm_buckets - 1:
@@ -93,9 +107,17 @@ class CrawlerStateSpace:
         return tuple(actions)
 
     def next_state(self, state, action):
-        arm, hand = state
+        if type(action) is str:
+            successor = self._next.get((state, action))
+            if successor is not None:
+                return successor
         if action not in self.getPossibleActions(state):
             raise ValueError(f"{action!r} is not a legal action in state {state!r}")
+        return self._successor(state, action)
+
+    @staticmethod
+    def _successor(state, action):
+        arm, hand = state
         if action == "arm-up":
             return (arm + 1, hand)
         if action == "arm-down":
@@ -167,6 +189,7 @@ class CrawlingRobot:
         self.space, self.body, self.arm, self.hand = space, body, arm, hand
         self._motors = (shoulder_motor, elbow_motor)
         self._fast = False  # the C handles change with every rebuild
+        self._rates = (None, None)  # the motors' rates as last set by _drive_fast
 
     @staticmethod
     def _limb(pymunk, origin, angle, length, mass):
@@ -206,13 +229,24 @@ class CrawlingRobot:
         arm_target = self.arm_angles[self.state[0]]
         hand_target = self.hand_angles[self.state[1]]
         gain, top = GAIN, MAX_RATE
+        # A rate equal to the one the motor has is not set again (a saturated joint keeps
+        # +-MAX_RATE for many substeps): setting it only wakes the bodies, which matters
+        # only where sleeping is enabled, and this space never sleeps. Zero is always set.
+        shoulder_rate, elbow_rate = self._rates
         for _ in range(substeps):
             arm_angle = angle(arm)
             error = gain * (arm_target - (arm_angle - angle(body)))
-            set_rate(shoulder, -(top if error > top else -top if error < -top else error))
+            rate = -(top if error > top else -top if error < -top else error)
+            if rate != shoulder_rate or not rate:
+                set_rate(shoulder, rate)
+                shoulder_rate = rate
             error = gain * (hand_target - (angle(hand) - arm_angle))
-            set_rate(elbow, -(top if error > top else -top if error < -top else error))
+            rate = -(top if error > top else -top if error < -top else error)
+            if rate != elbow_rate or not rate:
+                set_rate(elbow, rate)
+                elbow_rate = rate
             step(space, DT)
+        self._rates = (shoulder_rate, elbow_rate)
 
     def command(self, state, frames: int = 0, on_frame=None) -> float:
         """Drive to ``state``'s bucket angles for one action; the body's displacement.

@@ -23,6 +23,9 @@ from autograder.protocol import encode_action
 from autograder.results import Outcome, TestFailed
 
 
+PROGRESS_EVERY = 64  # training steps between progress reports (each a few ms)
+
+
 def answer_schema() -> dict:
     return {
         "type": "object",
@@ -62,22 +65,33 @@ def train_and_evaluate(cls, payload: dict, ctx, curve_every: int = 0, taken=None
     agent = q_learning_replay.make_agent(ctx, cls, spec, env.getPossibleActions)
     curve: list = []
     window = 0.0
-    for step in range(1, payload["steps"] + 1):
+    steps = payload["steps"]
+    legal_actions = env.getPossibleActions
+    # What the worker is doing, for a report of an error or a time-out: the texts of the
+    # 63 states and their transitions, made once each instead of at every step.
+    calling_get: dict = {}
+    calling_observe: dict = {}
+    for step in range(1, steps + 1):
         state = env.getCurrentState()
-        action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)
-        if action not in env.getPossibleActions(state):
+        doing = calling_get.get(state)
+        if doing is None:
+            doing = calling_get[state] = f"calling getAction({state!r})"
+        action = ctx.call(doing, agent.getAction, state)
+        if action not in legal_actions(state):
             return None, curve, encode_action(action)
         next_state, reward = env.doAction(action)
-        ctx.call(
-            f"calling observeTransition({state!r}, {action!r}, {next_state!r}, ...)",
-            agent.observeTransition,
-            state,
-            action,
-            next_state,
-            reward,
-        )
+        if type(action) is str:
+            doing = calling_observe.get((state, action))
+            if doing is None:
+                doing = calling_observe[(state, action)] = (
+                    f"calling observeTransition({state!r}, {action!r}, {next_state!r}, ...)"
+                )
+        else:  # equal to a legal action, but agent code's object: its own repr
+            doing = f"calling observeTransition({state!r}, {action!r}, {next_state!r}, ...)"
+        ctx.call(doing, agent.observeTransition, state, action, next_state, reward)
         window += reward
-        _common.progress(ctx, step, payload["steps"], "step")
+        if step % PROGRESS_EVERY == 0 or step == steps:
+            _common.progress(ctx, step, steps, "step")
         if curve_every and step % curve_every == 0:
             curve.append({"step": step, "velocity": window / curve_every})
             window = 0.0

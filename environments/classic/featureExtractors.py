@@ -5,6 +5,7 @@ any state; ``SimpleExtractor`` describes a Pac-Man state by four features (see i
 docstring), with ``closestFood``.
 """
 
+import sys
 from collections import deque
 
 from environments.classic import util
@@ -86,6 +87,11 @@ class SimpleExtractor(FeatureExtractor):
     """
 
     def getFeatures(self, state, action):
+        engine = sys.modules.get("environments.pacman.engine")
+        if engine is not None and type(state) is engine.GameState:
+            features = _simple_features(state, action)
+            if features is not None:
+                return features
         food = state.getFood()
         walls = state.getWalls()
         ghosts = state.getGhostPositions()
@@ -104,3 +110,94 @@ class SimpleExtractor(FeatureExtractor):
             features["closest-food"] = float(distance) / (walls.width * walls.height)
         features.divideAll(10.0)
         return features
+
+
+# -- SimpleExtractor on the engine's own states, without a Grid or a search per call ---
+#
+# The same features, in the same order, with the same floats as the code above; what a
+# board never changes (which cells neighbour which) is computed once per board, and the
+# distance to the nearest food once per (cell, food) pair: a Q-learning step asks for
+# the features of one state and action three times (choosing, updating, choosing again),
+# and the food changes only when Pac-Man eats. The state's food is read from the state
+# itself, not from a Grid that agent code may have changed.
+
+_MISSING = object()
+DISTANCES_KEPT = 50_000  # remembered distances per board (cleared when full: a few MB)
+
+
+class _BoardFeatures:
+    """One board's neighbours (``Actions.getLegalNeighbors`` of every cell) and the
+    distances to the nearest food found so far."""
+
+    __slots__ = ("neighbours", "neighbour_sets", "food_bit", "cells", "distances")
+
+    def __init__(self, tables):
+        walls = tables.walls
+        self.food_bit = tables.food_bit
+        self.cells = walls.width * walls.height
+        self.neighbours = {
+            cell: tuple(Actions.getLegalNeighbors(cell, walls)) for cell in tables.food_bit
+        }
+        self.neighbour_sets = {cell: set(near) for cell, near in self.neighbours.items()}
+        self.distances: dict = {}
+
+    def distance(self, start, food):
+        """``closestFood(start, ...)`` for the food mask ``food``."""
+        key = (start, food)
+        known = self.distances.get(key, _MISSING)
+        if known is not _MISSING:
+            return known
+        bits, neighbours = self.food_bit, self.neighbours
+        found = None
+        frontier = deque([(start, 0)])
+        seen = {start}
+        while frontier:
+            cell, distance = frontier.popleft()
+            if food & bits[cell]:
+                found = distance
+                break
+            for neighbour in neighbours[cell]:
+                if neighbour not in seen:
+                    seen.add(neighbour)
+                    frontier.append((neighbour, distance + 1))
+        if len(self.distances) >= DISTANCES_KEPT:
+            self.distances.clear()
+        self.distances[key] = found
+        return found
+
+
+def _simple_features(state, action):
+    """SimpleExtractor's features of an engine state, or None where the general code
+    must answer (an action that is not a direction, a target off the board)."""
+    vector = Actions._VECTORS.get(action) if isinstance(action, str) else None
+    if vector is None:
+        return None
+    tables = state._board.tables
+    board = getattr(tables, "simple_features", None)
+    if board is None:
+        board = tables.simple_features = _BoardFeatures(tables)
+    x, y = state.getPacmanPosition()
+    dx, dy = vector
+    target = (int(x + dx), int(y + dy))
+    bit = board.food_bit.get(target)
+    if bit is None:
+        return None
+    near = board.neighbour_sets
+    ghosts = 0
+    for gx, gy, _, _ in state._agents[1:]:
+        cell = (int(gx + 0.5), int(gy + 0.5))
+        around = near.get(cell)
+        if around is None:
+            return None
+        ghosts += target in around
+    # Each value divided by 10.0 as it is stored: what divideAll(10.0) gives, bit for bit.
+    features = util.Counter()
+    features["bias"] = 1.0 / 10.0
+    features["#-of-ghosts-1-step-away"] = ghosts / 10.0
+    food = state._food
+    if not ghosts and food & bit:
+        features["eats-food"] = 1.0 / 10.0
+    distance = board.distance(target, food)
+    if distance is not None:
+        features["closest-food"] = float(distance) / board.cells / 10.0
+    return features
