@@ -188,8 +188,10 @@ def test_equality_and_hashing_follow_the_classic_definition():
     state = start()
     a = state.generateSuccessor(0, "East").generateSuccessor(1, "East")
     b = state.generateSuccessor(0, "East").generateSuccessor(1, "East")
-    assert a is not b and a == b and hash(a) == hash(b)
-    assert a.deepCopy() == a and hash(a.deepCopy()) == hash(a)
+    # Equal states Pac-Man moves from are handed out as one object (engine._interned);
+    # a copy is another object, equal by its fields.
+    assert a is b and a == b and hash(a) == hash(b)
+    assert a.deepCopy() is not a and a.deepCopy() == a and hash(a.deepCopy()) == hash(a)
     counter = util.Counter()
     counter[(a, "West")] += 1.5
     assert counter[(b, "West")] == 1.5

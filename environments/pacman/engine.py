@@ -330,7 +330,7 @@ class GameState:
                 elif not win:
                     change -= LOSE_PENALTY
                     lose = True
-        return _make(
+        state = _make(
             board,
             ((x, y, facing, 0), *ghosts),
             food,
@@ -340,6 +340,7 @@ class GameState:
             lose,
             food_grid,
         )
+        return state if ghosts or win or lose else _interned(state)
 
     def _ghost_moves(self, index, action):
         board = self._board
@@ -370,7 +371,7 @@ class GameState:
             else:
                 change = -LOSE_PENALTY
                 lose = True
-        return _make(
+        state = _make(
             board,
             agents[:index] + ((x, y, facing, timer),) + agents[index + 1 :],
             self._food,
@@ -380,6 +381,7 @@ class GameState:
             lose,
             self._food_grid,
         )
+        return state if lose or index < len(agents) - 1 else _interned(state)
 
 
 class StateData:
@@ -396,6 +398,29 @@ class StateData:
         self._lose = state._lose
 
 
+INTERNED_KEPT = 100_000  # states remembered per board (forgotten all at once when full)
+
+
+def _interned(state: GameState) -> GameState:
+    """The state Pac-Man is about to see, or an equal one made before on the same board.
+
+    A learning agent keys its table by ``(state, action)``: a key that is the same object
+    as the one stored is found without calling ``GameState.__eq__`` (a Python call, most
+    of a lookup's cost), so equal states are handed out as one object. Only the states
+    Pac-Man moves from are looked up (not the ones between the ghosts' moves, nor the
+    last of a game); the table is the board's, shared by every game on it."""
+    key = (state._agents, state._food, state._capsules, state._score)
+    table = state._board.tables.interned
+    known = table.get(key)
+    if known is not None and not (known._win or known._lose):
+        return known
+    if len(table) >= INTERNED_KEPT:
+        table.clear()
+    state._hash = hash(key)  # what __hash__ computes
+    table[key] = state
+    return state
+
+
 def initial_state(layout, num_ghosts: int | None = None) -> GameState:
     """The start of a game on ``layout``, with at most ``num_ghosts`` ghosts (all the
     board's ghosts when None)."""
@@ -409,8 +434,10 @@ def initial_state(layout, num_ghosts: int | None = None) -> GameState:
         starts.append(position)
     board = Board(layout, starts)
     agents = tuple((x, y, STOP, 0) for x, y in starts)
-    return _make(
-        board, agents, layout.tables.initial_food, tuple(layout.capsules), 0, False, False, None
+    return _interned(
+        _make(
+            board, agents, layout.tables.initial_food, tuple(layout.capsules), 0, False, False, None
+        )
     )
 
 

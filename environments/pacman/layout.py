@@ -277,6 +277,7 @@ class BoardTables:
         for position in layout.food.asList():
             self.initial_food |= self.food_bit[position]
         self._grids: dict[int, Grid] = {}
+        self.interned: dict = {}  # engine._interned's states
 
     def food_grid(self, mask: int) -> Grid:
         """A fresh :class:`Grid` of the food in ``mask``."""
