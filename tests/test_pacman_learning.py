@@ -88,3 +88,37 @@ def test_moves_left_after_the_end_are_refused():
     assert learning.replay_test_games(board, ["2"], 0)[0]["win"]
     with pytest.raises(learning.ReplayError, match="after the game ended"):
         learning.replay_test_games(board, ["22"], 0)
+
+
+def test_the_simple_extractors_short_way_gives_the_features_of_the_general_one():
+    """On the engine's own states SimpleExtractor takes a short way (per-board tables,
+    remembered distances); the features, their order and their floats are the general
+    code's, which a state of another type takes (here: a subclass, copied from it)."""
+    from environments.classic.featureExtractors import SimpleExtractor
+    from environments.pacman import engine
+
+    class Other(engine.GameState):
+        __slots__ = ()
+
+    extractor = SimpleExtractor()
+    compared = 0
+    for name, seed in (("mediumGrid", 1), ("smallClassic", 2), ("capsuleClassic", 3)):
+        board = layout.load_layout(name)
+        for state, _, after, _ in learning.record_transitions(board, 4, seed, limit=150):
+            for seen in (state, after):
+                for action in ("North", "South", "East", "West", "Stop"):
+                    short = extractor.getFeatures(seen, action)
+                    general = extractor.getFeatures(Other(seen), action)
+                    assert list(short.items()) == list(general.items()), (name, seen, action)
+                    compared += 1
+    assert compared > 2000
+    # Scared ghosts (half-way between cells) are counted alike.
+    board = layout.load_layout("capsuleClassic")
+    scared = [learning.record_transitions(board, 30, seed, limit=400) for seed in range(4)]
+    timers = [s for run in scared for s, _, _, _ in run if any(a[3] for a in s._agents[1:])]
+    assert timers
+    for state in timers[:50]:
+        for action in ("North", "South", "East", "West", "Stop"):
+            assert list(extractor.getFeatures(state, action).items()) == list(
+                extractor.getFeatures(Other(state), action).items()
+            )

@@ -22,7 +22,6 @@ from autograder.kinds import _common, q_learning_replay
 from autograder.protocol import encode_action
 from autograder.results import Outcome, TestFailed
 
-
 PROGRESS_EVERY = 64  # training steps between progress reports (each a few ms)
 
 
