@@ -189,7 +189,7 @@ class CrawlingRobot:
         self.space, self.body, self.arm, self.hand = space, body, arm, hand
         self._motors = (shoulder_motor, elbow_motor)
         self._fast = False  # the C handles change with every rebuild
-        self._rates = (None, None)  # the motors' rates as last set by _drive_fast
+        self._rates: tuple = (None, None)  # the motors' rates as last set by _drive_fast
 
     @staticmethod
     def _limb(pymunk, origin, angle, length, mass):
