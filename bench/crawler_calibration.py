@@ -3,7 +3,7 @@ velocity after the test's number of training actions, forwards and with the rewa
 inverted, under exactly the grader's protocol (``crawler_live.train_and_evaluate``).
 
     python bench/crawler_calibration.py [SEEDS] [TEST_FILE ...]
-        [--steps N] [--wrong] [--out FILE] [--report]
+        [--steps N] [--wrong] [--only IMPLEMENTATION] [--out FILE] [--report]
 
 The implementations: the reference (ties broken at random) and the classic's solution
 (``tests/fixtures/classic_solution``); ``--wrong`` runs an agent that does not learn
@@ -11,7 +11,8 @@ instead (the reference whose ``update`` does nothing), which must fail every see
 ``--steps`` calibrates another number of training actions than the file's. Each run is
 appended to a JSON-lines file (``--out``, default in ``/tmp``, one per test, steps and
 setup), so an interrupted calibration goes on where it stopped; ``--report`` prints the
-summary of what is there without running anything. Run it niced: a run is about a
+summary of what is there without running anything; ``--only`` runs one implementation,
+so that two processes (one each) can share the file. Run it niced: a run is about a
 tenth of a second per thousand actions on a quiet machine.
 """
 
@@ -35,9 +36,11 @@ IMPLEMENTATIONS = {
 }
 
 
-def agent_classes(wrong: bool) -> dict:
+def agent_classes(wrong: bool, only=None) -> dict:
     classes = {}
     for name, agent_dir in IMPLEMENTATIONS.items():
+        if only and name != only:
+            continue
         cls = load_agent_module(agent_dir, "qlearningAgents").QLearningAgent
         if wrong:
             if name != "reference":
@@ -59,13 +62,13 @@ def result_path(args, data, test_file) -> str:
     return args.out or f"/tmp/crawler_calibration_{name}_{data['steps']}{suffix}.jsonl"
 
 
-def calibrate(data, seeds, path, wrong) -> None:
+def calibrate(data, seeds, path, wrong, only=None) -> None:
     done = set()
     if os.path.exists(path):
         with open(path, encoding="utf-8") as handle:
             done = {(row["implementation"], row["seed"]) for row in map(json.loads, handle)}
     backwards = data["environment"].get("invert_reward", False)
-    classes = agent_classes(wrong)
+    classes = agent_classes(wrong, only)
     with open(path, "a", encoding="utf-8") as handle:
         for seed in range(seeds):
             for name, (cls, agent_dir) in classes.items():
@@ -110,13 +113,18 @@ def report(data, path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("seeds", nargs="?", type=int, default=200)
-    parser.add_argument("files", nargs="*")
+    parser.add_argument("arguments", nargs="*", metavar="[SEEDS] [TEST_FILE ...]")
     parser.add_argument("--steps", type=int, help="training actions (default: the file's)")
     parser.add_argument("--wrong", action="store_true", help="an agent that does not learn")
     parser.add_argument("--out", help="the JSON-lines file of the runs")
     parser.add_argument("--report", action="store_true", help="only summarise the file")
+    parser.add_argument(
+        "--only", choices=sorted(IMPLEMENTATIONS), help="one implementation (to run two at once)"
+    )
     args = parser.parse_intermixed_args()
+    given = list(args.arguments)
+    args.seeds = int(given.pop(0)) if given and given[0].isdigit() else 200
+    args.files = given
     folder = os.path.join(ROOT, "test_cases", "q9")
     files = args.files or sorted(
         os.path.join(folder, name) for name in os.listdir(folder) if "live" in name
@@ -133,7 +141,7 @@ def main() -> None:
             flush=True,
         )
         if not args.report:
-            calibrate(data, args.seeds, path, args.wrong)
+            calibrate(data, args.seeds, path, args.wrong, args.only)
         report(data, path)
 
 
