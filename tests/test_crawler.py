@@ -117,10 +117,11 @@ def test_bucket_limits_and_legal_actions_at_the_edges():
 
 
 def test_crawler_questions_grade_reference_full_and_the_classic_solution_too(cli):
-    for folder in (os.path.join(ROOT, "reference"), os.path.join(FIXTURES, "classic_solution")):
-        result = cli("--student-dir", folder, "-q", "q9", "--json", "-")
-        assert result.returncode == 0, result.stdout
-        assert json.loads(result.stdout)["score"] == 3
+    # The reference's q9 (3 of 3) is checked by test_end_to_end's full grade of it.
+    folder = os.path.join(FIXTURES, "classic_solution")
+    result = cli("--student-dir", folder, "-q", "q9", "--json", "-")
+    assert result.returncode == 0, result.stdout
+    assert json.loads(result.stdout)["score"] == 3
 
 
 def test_crawler_replay_needs_no_physics():

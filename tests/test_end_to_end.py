@@ -62,6 +62,11 @@ def test_reference_gets_full_marks(cli):
     assert {"id", "passed", "score", "max_score", "message", "duration_s"} <= set(
         report["questions"][0]["tests"][0]
     )
+    # What test_crawler and test_passive would grade the reference again for:
+    by_id = {q["id"]: q for q in report["questions"]}
+    assert by_id["q9"]["score"] == 3  # the crawler's questions
+    for qid in ("q11", "q12", "q13", "q14"):  # the passive ones
+        assert by_id[qid]["score"] == by_id[qid]["max_score"] > 0
 
 
 def test_classic_solved_files_get_full_marks(cli):

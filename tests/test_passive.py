@@ -101,5 +101,4 @@ def test_the_reference_passes_and_the_per_state_mistake_passes_the_lecture_examp
     tests = {t["id"]: t for t in json.loads(result.stdout)["questions"][0]["tests"]}
     assert tests["01-lecture-example.json"]["passed"]
     assert not tests["02-book-grid.json"]["passed"]
-    result = cli("--student-dir", os.path.join(ROOT, "reference"), "-q", "q11,q12,q13,q14")
-    assert result.returncode == 0, result.stdout
+    # The reference passing q11 to q14: test_end_to_end's full grade of it checks that.
