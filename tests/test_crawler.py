@@ -223,3 +223,41 @@ def test_an_agent_that_does_not_learn_fails_the_crawler_live_tests(cli, tmp_path
         assert result.returncode == 1
         message = json.loads(result.stdout)["questions"][0]["tests"][0]["message"]
         assert "the greedy policy moves the robot" in message
+
+
+def test_the_graders_robots_live_and_go_with_no_collection_of_another_thread(monkeypatch):
+    """pymunk frees with C calls that release the GIL, so the grader's replayed robots
+    must never be left to a collection another thread of the grader may run: none runs
+    while they live, and they are collected by the judging thread itself."""
+    import gc
+    import os
+
+    import pymunk
+
+    from autograder import discovery
+    from autograder.kinds import crawler_live
+    from autograder.paths import TEST_DIR
+
+    test = discovery.load_test(os.path.join(TEST_DIR, "q9", "02-live-forwards.json"))
+    gait = ["arm-up", "hand-down", "arm-down", "hand-up"]
+    actions = [gait[i % 4] for i in range(test.data["eval_actions"])]
+    real, seen = crawler_live.replay_evaluation, []
+
+    def replay(*args):
+        seen.append(gc.isenabled())
+        return real(*args)
+
+    class Session:
+        hide_expected = False
+
+        def run(self, test, payload):
+            return {"actions": actions, "training_bad": []}
+
+    monkeypatch.setattr(crawler_live, "replay_evaluation", replay)
+    gc.collect()
+    before = sum(isinstance(thing, pymunk.Space) for thing in gc.get_objects())
+    crawler_live.grade(test, Session())
+    assert seen == [False], "no automatic collection while the grader's robots live"
+    assert gc.isenabled()
+    after = sum(isinstance(thing, pymunk.Space) for thing in gc.get_objects())
+    assert after == before, "the replay's spaces were collected by the judging thread"

@@ -156,13 +156,21 @@ def grade(test, session) -> Outcome:
     if result["training_bad"]:
         velocity, bad = None, result["training_bad"][0]
     else:
-        velocity, bad = replay_evaluation(
-            data["environment"], result["actions"], data["eval_actions"]
-        )
-        # The robots of the replay go now, here: pymunk frees an object with C calls that
-        # release the GIL, so a space left to the collector of another thread (the reader
-        # of the worker's messages) could be freed while this thread frees its parts.
-        gc.collect()
+        # pymunk frees an object with C calls that release the GIL, so a robot left to
+        # the collector could be freed by another thread of the grader (the reader of the
+        # worker's messages) while this one steps or frees the same space: Chipmunk then
+        # aborts the grader. No collection runs while the grader's robots live, and they
+        # are collected here, by this thread, before any other may collect.
+        collecting = gc.isenabled()
+        gc.disable()
+        try:
+            velocity, bad = replay_evaluation(
+                data["environment"], result["actions"], data["eval_actions"]
+            )
+        finally:
+            gc.collect()
+            if collecting:
+                gc.enable()
     if velocity is None:
         return Outcome(
             False,
