@@ -153,6 +153,8 @@ class CrawlingRobot:
     def _build(self) -> None:
         import pymunk
 
+        self.close()
+
         space = pymunk.Space(threaded=False)
         space.gravity = (0.0, -GRAVITY)
         space.iterations = ITERATIONS
@@ -190,6 +192,20 @@ class CrawlingRobot:
         self._motors = (shoulder_motor, elbow_motor)
         self._fast = False  # the C handles change with every rebuild
         self._rates: tuple = (None, None)  # the motors' rates as last set by _drive_fast
+
+    def close(self) -> None:
+        """Take the world apart while all of it lives: constraints, shapes (the ground's
+        too) and bodies leave the space, so pymunk's finalizers, in whatever order the
+        collector runs them, find no part of the world pointing at a freed one. The
+        robot is not driven again. (A rebuild closes the world it replaces.)"""
+        space = self.__dict__.get("space")
+        if space is None:
+            return
+        self.space = None
+        self._fast = None
+        space.remove(*space.constraints)
+        space.remove(*space.shapes)
+        space.remove(*space.bodies)
 
     @staticmethod
     def _limb(pymunk, origin, angle, length, mass):

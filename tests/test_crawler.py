@@ -261,3 +261,52 @@ def test_the_graders_robots_live_and_go_with_no_collection_of_another_thread(mon
     assert gc.isenabled()
     after = sum(isinstance(thing, pymunk.Space) for thing in gc.get_objects())
     assert after == before, "the replay's spaces were collected by the judging thread"
+
+
+def test_a_closed_robot_leaves_nothing_in_its_space_and_a_rebuild_closes_the_old_world():
+    """pymunk's finalizers, run in whatever order a collection takes, once crashed the
+    worker (SIGSEGV in Space's free): a robot done with is taken apart while all of its
+    world lives, so no finalizer finds a part pointing at a freed one."""
+    from environments.crawler import CrawlingRobot
+
+    robot = CrawlingRobot()
+    first = robot.space
+    assert first.bodies and first.shapes and first.constraints
+    robot.reset()
+    assert robot.space is not first
+    assert [list(first.bodies), list(first.shapes), list(first.constraints)] == [[], [], []]
+    second = robot.space
+    robot.close()
+    robot.close()  # twice is fine
+    assert robot.space is None
+    assert [list(second.bodies), list(second.shapes), list(second.constraints)] == [[], [], []]
+
+
+def test_training_and_the_graders_replay_take_their_robots_apart(monkeypatch):
+    from autograder.kinds import crawler_live
+    from autograder.sandbox.child import Context
+    from environments import crawler
+    from environments.loading import load_agent_module
+
+    closed = []
+    real_close = crawler.CrawlingRobot.close
+
+    def close(robot):
+        closed.append(robot.__dict__.get("space") is not None)
+        real_close(robot)
+
+    monkeypatch.setattr(crawler.CrawlingRobot, "close", close)
+    cls = load_agent_module(os.path.join(ROOT, "reference"), "qlearningAgents").QLearningAgent
+    payload = {
+        "agent": {"class": "QLearningAgent", "alpha": 0.8, "epsilon": 0.5, "discount": 0.9},
+        "steps": 30,
+        "seed": 3,
+        "eval_actions": 5,
+        "environment": {"type": "crawler", "arm_buckets": 7, "hand_buckets": 9},
+    }
+    taken: list = []
+    crawler_live.train_and_evaluate(cls, payload, Context(ROOT), taken=taken)
+    assert closed.count(True) == 2, "the training robot and the evaluation's"
+    closed.clear()
+    crawler_live.replay_evaluation(payload["environment"], taken, 5)
+    assert closed.count(True) == 1

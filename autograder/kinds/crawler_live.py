@@ -52,8 +52,25 @@ def payload(data: dict) -> dict:
 
 def train_and_evaluate(cls, payload: dict, ctx, curve_every: int = 0, taken=None):
     """Train on one robot, evaluate greedily on another; (velocity, curve, bad action).
-    The evaluation's actions go to the list ``taken``."""
-    from environments.crawler import CrawlerStateSpace, CrawlingRobot, CrawlingRobotEnvironment
+    The evaluation's actions go to the list ``taken``. Both robots are taken apart at
+    the end (:meth:`CrawlingRobot.close`), whatever agent code still holds of them."""
+    from environments import crawler
+
+    robots: list = []
+
+    def robot(space):
+        robots.append(crawler.CrawlingRobot(space))
+        return robots[-1]
+
+    try:
+        return _train_and_evaluate(cls, payload, ctx, curve_every, taken, robot)
+    finally:
+        for made in robots:
+            made.close()
+
+
+def _train_and_evaluate(cls, payload: dict, ctx, curve_every, taken, CrawlingRobot):
+    from environments.crawler import CrawlerStateSpace, CrawlingRobotEnvironment
 
     environment = payload["environment"]
     space = CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
@@ -125,6 +142,13 @@ def replay_evaluation(environment: dict, actions: list, count: int):
 
     space = CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
     robot = CrawlingRobotEnvironment(CrawlingRobot(space))
+    try:
+        return _replay(robot, actions, count)
+    finally:
+        robot.crawlingRobot.close()
+
+
+def _replay(robot, actions: list, count: int):
     start = robot.crawlingRobot.x
     for step, action in enumerate(actions if len(actions) <= count else ()):
         state = robot.getCurrentState()
