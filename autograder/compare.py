@@ -8,11 +8,13 @@ that is missing is a mismatch that names the item, never its expected value.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any
-
 from autograder.display import describe_output, format_number, show_state
 from autograder.protocol import decode_state
+from autograder.records import record
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+if TYPE_CHECKING:
+    from typing import Any
 
 DEFAULT_TOLERANCE = {"abs": 1e-6, "rel": 1e-6}
 MISSING = {"__missing__": True}  # an expected item the answer does not have
@@ -30,7 +32,7 @@ def close(actual, expected: float, tolerance: tuple[float, float]) -> bool:
     return abs(actual - expected) <= max(absolute, relative * abs(expected))
 
 
-@dataclass
+@record
 class Mismatch:
     what: str  # "value", "qvalue", "policy", "weight", "probability", "reward"
     state: Any

@@ -20,10 +20,10 @@ from __future__ import annotations
 import copy
 import os
 import re
-from dataclasses import dataclass, field
 
 from autograder.errors import GraderError
 from autograder.paths import ROOT, shown
+from autograder.records import field, record
 
 FILE = "course.json"
 SCHEMA = "rlgrade.course/1"
@@ -58,7 +58,7 @@ MEASURES = {
 }
 
 
-@dataclass
+@record
 class Visibility:
     """What Gradescope shows of a question's tests, and when (``WHEN``)."""
 
@@ -80,7 +80,7 @@ class Visibility:
         return self.hidden_tests if hidden else self.tests
 
 
-@dataclass
+@record
 class Entry:
     """One question of the course: ``id`` as the course numbers it, ``source`` the
     question folder of ``test_cases/`` it grades."""
@@ -96,14 +96,14 @@ class Entry:
     index: int = 0  # its place in the file's questions list
 
 
-@dataclass
+@record
 class Board:
     name: str
     measure: str
     order: str = "desc"
 
 
-@dataclass
+@record
 class Course:
     path: str
     title: str = ""

@@ -10,17 +10,17 @@ from __future__ import annotations
 import json
 import os
 import re
-from dataclasses import dataclass, field
 
 from autograder import kinds, manifest, schema
 from autograder.errors import GraderError
 from autograder.paths import shown
+from autograder.records import field, record
 
 # Folders of a test folder that hold the published schemas and the generator's specs.
 NOT_QUESTIONS = ("schema", "specs")
 
 
-@dataclass
+@record
 class TestCase:
     id: str
     path: str
@@ -37,7 +37,7 @@ class TestCase:
         return self.data.get("description", "")
 
 
-@dataclass
+@record
 class Question:
     id: str
     title: str

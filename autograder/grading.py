@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import time
 import traceback
-from dataclasses import dataclass, field
-from typing import cast
 
 from autograder import kinds, schema
 from autograder.budgets import DEFAULT_TIMEOUT_S, RunBudget, short_limit, wall_limit
 from autograder.discovery import Question, TestCase
+from autograder.records import field, record
 from autograder.results import (  # noqa: F401  (TestFailed, NotGraded: for the kinds)
     NotGraded,
     Outcome,
@@ -36,7 +35,7 @@ TEXT_LIMIT = 2000  # characters of an error message or traceback kept from the w
 SMALL_GRADE = 4  # tests: a grade of no more checks its few answers without jsonschema-rs
 
 
-@dataclass
+@record
 class Options:
     agent_dir: str
     timeout_s: float | None = None  # overrides every test's own limit when set
@@ -366,9 +365,8 @@ def revealed(test: TestCase, session) -> str:
     if not answers:
         return ""  # failed before agent code answered: nothing was expected to show
     try:
-        outcome = kinds.get(test.kind).grade(
-            test, cast(Session, _ReplaySession(answers, session.options))
-        )
+        replay: Session = _ReplaySession(answers, session.options)  # type: ignore[assignment]
+        outcome = kinds.get(test.kind).grade(test, replay)
     except TestFailed as failure:
         return failure.message
     except Exception:  # the first judgement stands; this text is only a courtesy

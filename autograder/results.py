@@ -8,9 +8,9 @@ the grader exit with code 2, and every report says which tests were not graded.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from autograder.records import field, record
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from autograder.course import Course
 
@@ -34,7 +34,7 @@ class NotGraded(Exception):
     reports): the test is not graded, never failed."""
 
 
-@dataclass
+@record
 class Outcome:
     """What a kind's ``grade`` decides about one test."""
 
@@ -45,7 +45,7 @@ class Outcome:
     graded: bool = True  # False: a grader error kept the test from being judged
 
 
-@dataclass
+@record
 class TestResult:
     id: str
     description: str
@@ -71,7 +71,7 @@ class TestResult:
         return PASSED if self.passed else FAILED
 
 
-@dataclass
+@record
 class QuestionResult:
     id: str
     title: str
@@ -88,7 +88,7 @@ class QuestionResult:
         return all(test.passed for test in self.tests) and bool(self.tests)
 
 
-@dataclass
+@record
 class Report:
     questions: list[QuestionResult]
     duration_s: float

@@ -28,10 +28,13 @@ from __future__ import annotations
 import json
 import math
 import os
-from typing import Any
 
 from autograder.errors import GraderError
 from autograder.paths import SCHEMA_DIR
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+if TYPE_CHECKING:
+    from typing import Any
 
 _cache: dict[str, dict] = {}
 _compiled: dict[str, Any] = {}  # a schema's name, or an answer schema's JSON -> validator

@@ -172,7 +172,7 @@ def test_a_malformed_pacman_test_file_names_the_field():
 
 
 def test_test_games_that_never_end_are_lost_and_said_so():
-    import dataclasses
+    import copy
 
     live = stored("q15", "01-smallGrid.json")
     data = dict(
@@ -183,7 +183,8 @@ def test_test_games_that_never_end_are_lost_and_said_so():
         min_wins=1,
         max_moves=30,
     )
-    test = dataclasses.replace(live, data=data)
+    test = copy.copy(live)
+    test.data = data
     outcome = grading.judge(test, Canned({"games": ["1" * 30, "1" * 30]}))
     assert not outcome.passed and "won 0 of the 2 test games on the test's board" in outcome.message
     assert "2 test games did not end within 30 moves (counted as lost)" in outcome.message

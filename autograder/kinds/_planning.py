@@ -11,7 +11,8 @@ every choice: the walk's outcome is the set of what the branches do.
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass, field
+
+from autograder.records import field, record
 
 TIE = 1e-9  # Q-values this close (absolute, or relative to their size) are tied
 
@@ -81,7 +82,7 @@ def table_policy(q: dict):
     return lambda state: best_actions(q[state])
 
 
-@dataclass
+@record
 class Walks:
     """What the greedy walks from the start can do, over every choice among ties."""
 
