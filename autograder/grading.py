@@ -11,7 +11,6 @@ code got wrong ends it as not graded (a grader error), and grading goes on.
 from __future__ import annotations
 
 import time
-import traceback
 
 from autograder import kinds, schema
 from autograder.budgets import DEFAULT_TIMEOUT_S, RunBudget, short_limit, wall_limit
@@ -232,6 +231,8 @@ def judge(test: TestCase, session: Session) -> Outcome:
 
 def describe_fault(error: BaseException) -> str:
     """An exception of the grader's own code, with its last frames (for the instructor)."""
+    import traceback
+
     frames = traceback.extract_tb(error.__traceback__)[-3:]
     where = "; ".join(f"{f.filename.rsplit('/', 1)[-1]}:{f.lineno} in {f.name}" for f in frames)
     text = f"{type(error).__name__}: {bounded(str(error), 300)}"

@@ -16,9 +16,9 @@ A manifest that is missing, unreadable or stale costs time, never a wrong verdic
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
+import sys
 
 from autograder.paths import SCHEMA_DIR
 
@@ -28,15 +28,47 @@ FORMAT = "rlgrade.validated/1"
 _schemas_digest: str | None = None
 
 
+# Bytes hashed by the interpreter's own SHA-256 before hashlib takes over (design note 86).
+BUILTIN_BYTES = 512 << 10
+_hashed = [0]
+
+
+def sha256(data: bytes = b""):
+    """A SHA-256 object. Importing hashlib loads OpenSSL (about 3.5 ms, before a grade's
+    worker can start); the interpreter's own SHA-256 needs no import but is six times
+    slower, so it hashes the first ``BUILTIN_BYTES`` of a run, and hashlib, once
+    imported, the rest (a grade of one question hashes a few test files; every
+    question's, megabytes)."""
+    _hashed[0] += len(data)
+    if _hashed[0] <= BUILTIN_BYTES and "_hashlib" not in sys.modules:
+        builtin = _builtin_sha256()
+        if builtin is not None:
+            return builtin(data)
+    import hashlib
+
+    return hashlib.sha256(data)
+
+
+def _builtin_sha256():
+    try:
+        from _sha2 import sha256  # Python 3.12 and later
+    except ImportError:
+        try:
+            from _sha256 import sha256  # Python 3.10 and 3.11
+        except ImportError:  # built without its own hashes: hashlib alone
+            return None
+    return sha256
+
+
 def digest(raw: bytes) -> str:
-    return hashlib.sha256(raw.replace(b"\r\n", b"\n")).hexdigest()
+    return sha256(raw.replace(b"\r\n", b"\n")).hexdigest()
 
 
 def schemas_digest() -> str:
     """One digest of every published schema (names and contents)."""
     global _schemas_digest
     if _schemas_digest is None:
-        combined = hashlib.sha256()
+        combined = sha256()
         for name in sorted(os.listdir(SCHEMA_DIR)):
             if name.endswith(".json"):
                 with open(os.path.join(SCHEMA_DIR, name), "rb") as handle:

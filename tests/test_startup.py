@@ -15,7 +15,10 @@ from .conftest import ROOT
 from .test_sandbox import modules_after
 
 # Modules a grade's start does without (design note 84): each costs milliseconds.
-HEAVY_AT_START = ("dataclasses", "inspect", "typing", "ast", "numpy", "pymunk", "matplotlib")
+HEAVY_AT_START = (
+    *("dataclasses", "inspect", "typing", "ast", "hashlib", "traceback"),
+    *("numpy", "pymunk", "matplotlib"),
+)
 
 
 @record
@@ -132,3 +135,20 @@ def test_the_contract_of_the_kinds_is_still_at_its_old_address():
     with pytest.raises(AttributeError):
         kinds.NoSuchThing  # noqa: B018
     assert "typing" in sys.modules  # the contract is a typing.Protocol
+
+
+def test_the_start_hashes_with_the_interpreters_sha256_then_with_hashlib(monkeypatch):
+    import hashlib
+
+    from autograder import manifest
+
+    builtin = manifest._builtin_sha256()
+    assert builtin is not None  # CPython builds have it (3.10 to 3.13)
+    data = bytes(range(256)) * 1000
+    assert builtin(data).hexdigest() == hashlib.sha256(data).hexdigest()
+    monkeypatch.setattr(manifest, "_hashed", [0])
+    monkeypatch.delitem(sys.modules, "_hashlib")  # as at a grade's start
+    assert type(manifest.sha256(data)) is type(builtin())  # the first bytes: no hashlib
+    big = b"x" * (manifest.BUILTIN_BYTES + 1)
+    assert type(manifest.sha256(big)) is type(hashlib.sha256())  # past the budget
+    assert manifest.digest(b"a\r\nb") == hashlib.sha256(b"a\nb").hexdigest()

@@ -136,9 +136,9 @@ def framework_key() -> str:
     """A digest of the framework's files as they are now: every path, size, mode, inode
     and change time (a file edited or replaced since gives another key, and so does
     another checkout or copy of the project)."""
-    import hashlib
+    from autograder.manifest import sha256
 
-    digest = hashlib.sha256()
+    digest = sha256()
     for package in FRAMEWORK_PACKAGES:
         for parent, dirs, files in os.walk(os.path.join(ROOT, package)):
             # bytecode written since is not another version (and would make a copy a run)
