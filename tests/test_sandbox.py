@@ -195,14 +195,17 @@ def test_a_worker_started_early_reads_its_hello_before_the_first_answer():
 def test_a_user_id_new_to_the_lock_folder_still_has_its_files_removed(monkeypatch):
     """The lock folder is on /run, which a reboot empties, while /tmp and /var/tmp keep
     what a killed grader's worker left: an id whose lock file is new skips only the
-    process scan, and its files are removed before its next holder runs."""
+    process scan, and its files are left for its slot to remove once the worker has
+    started, before agent code runs (tests/test_startup.py checks that they go)."""
     from autograder.sandbox import slot
 
     cleaned = []
     monkeypatch.setattr(slot, "_create_new", lambda path: True)
-    monkeypatch.setattr(slot, "clean_user", lambda uid, stopped=False: cleaned.append(stopped))
+    monkeypatch.setattr(
+        slot, "clean_user", lambda uid, stopped=False, keep="": cleaned.append(stopped)
+    )
     taken = slot._take_private()
     assert taken is not None
-    uid, path, lock = taken
+    uid, path, lock, files_left = taken
     slot._unlock(path, lock)
-    assert cleaned == [True]
+    assert cleaned == [] and files_left

@@ -4,8 +4,11 @@ and the plain data classes (:mod:`autograder.records`) that keep dataclasses out
 from __future__ import annotations
 
 import copy
+import os
+import stat
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -152,3 +155,79 @@ def test_the_start_hashes_with_the_interpreters_sha256_then_with_hashlib(monkeyp
     big = b"x" * (manifest.BUILTIN_BYTES + 1)
     assert type(manifest.sha256(big)) is type(hashlib.sha256())  # past the budget
     assert manifest.digest(b"a\r\nb") == hashlib.sha256(b"a\nb").hexdigest()
+
+
+IS_ROOT_ON_LINUX = sys.platform.startswith("linux") and hasattr(os, "geteuid") and os.geteuid() == 0
+
+
+@pytest.mark.skipif(not IS_ROOT_ON_LINUX, reason="root on Linux: private slots")
+def test_files_an_earlier_holder_left_are_gone_before_the_first_request(monkeypatch, tmp_path):
+    """A user id new to the lock folder may still own files from before a reboot: they
+    are removed while the worker boots, and gone when the first request can be sent."""
+    from autograder.sandbox import grader, slot
+
+    uid = slot.UID_BLOCKS[0][0] + 1000 + os.getpid() % 100_000
+    lock = os.path.join(slot._lock_folder(), str(uid))
+    assert not os.path.exists(lock), "the id is held"
+    monkeypatch.setattr(slot, "_candidates", lambda: iter([uid]))
+    left = [os.path.join(folder, f"rlgrade-left-{os.getpid()}") for folder in ("/tmp", "/var/tmp")]
+    for path in left:
+        with open(path, "w", encoding="utf-8") as handle:
+            handle.write("a file of the last holder")
+        os.chown(path, uid, uid)
+    worker = grader.Worker(os.path.join(ROOT, "reference"))
+    try:
+        assert worker.slot is not None and worker.slot.uid == uid
+        assert worker.slot.files_left and all(os.path.exists(path) for path in left)
+        worker.start()
+        assert not worker.slot.files_left
+        assert not any(os.path.exists(path) for path in left)
+        assert worker.ready() is None
+    finally:
+        worker.close()
+        for path in left:
+            if os.path.exists(path):
+                os.unlink(path)
+
+
+def test_a_folder_removed_later_is_closed_at_once_and_gone_soon(tmp_path):
+    from autograder.sandbox import slot
+
+    folder = tmp_path / "slot"
+    (folder / "agent" / "sub").mkdir(parents=True)
+    (folder / "agent" / "sub" / "a.py").write_text("x = 1\n", encoding="utf-8")
+    os.chmod(folder, 0o755)
+    slot.remove_later(str(folder))
+    if folder.exists():
+        assert stat.S_IMODE(os.stat(folder).st_mode) == 0o700  # nobody else's from now
+    deadline = time.monotonic() + 10
+    while folder.exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not folder.exists()
+    slot.remove_later(str(folder))  # gone already: nothing to do, nothing raised
+
+
+def test_a_folder_is_removed_at_once_where_there_is_no_rm(monkeypatch, tmp_path):
+    from autograder.sandbox import slot
+
+    monkeypatch.setattr(slot, "RM", str(tmp_path / "no-rm-here"))
+    folder = tmp_path / "slot"
+    (folder / "tmp").mkdir(parents=True)
+    slot.remove_later(str(folder))
+    assert not folder.exists()
+
+
+@pytest.mark.skipif(not IS_ROOT_ON_LINUX, reason="root on Linux: private slots")
+def test_a_closed_slot_frees_its_id_and_its_folder_goes():
+    from autograder.sandbox import slot
+
+    taken = slot.take()
+    assert taken is not None and taken.private
+    folder, lock = taken.folder, taken._lock_path
+    taken.close()
+    assert not os.path.exists(lock)
+    assert not os.path.exists(folder) or stat.S_IMODE(os.stat(folder).st_mode) == 0o700
+    deadline = time.monotonic() + 10
+    while os.path.exists(folder) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not os.path.exists(folder)

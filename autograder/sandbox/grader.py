@@ -356,6 +356,8 @@ class Worker:
         self._stderr = _Tail(process.stderr)
         self._responses = queue.Queue()
         threading.Thread(target=_pump, args=(process.stdout, self._responses), daemon=True).start()
+        if self.slot is not None:  # while the worker boots, before any request is sent
+            self.slot.remove_files_left()
 
     def _granted(self, worker_says: object) -> None:
         """Record what the new worker enforces, add what the grader enforces from outside,

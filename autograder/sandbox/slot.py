@@ -54,6 +54,7 @@ class Slot:
         lock_folder: str = "",
         _lock: int | None = None,
         _lock_path: str = "",
+        files_left: bool = False,
     ):
         self.uid = uid
         self.gid = gid
@@ -63,6 +64,17 @@ class Slot:
         self.lock_folder = lock_folder  # root's alone, where a private slot's lock lives
         self._lock = _lock
         self._lock_path = _lock_path
+        # Files an earlier holder of the user id may have left (before a reboot), not yet
+        # removed: :meth:`remove_files_left` does, before any agent code runs.
+        self.files_left = files_left
+
+    def remove_files_left(self) -> None:
+        """Remove what an earlier holder of this user id left in the temporary folders.
+        The grader calls it once its worker has started (the worker boots meanwhile,
+        running framework code only) and before it sends the first request."""
+        if self.files_left:
+            self.files_left = False
+            clean_user(self.uid, stopped=True, keep=self.folder)
 
     @property
     def tmp(self) -> str:
@@ -71,10 +83,11 @@ class Slot:
     def close(self, stopped: bool = False) -> None:
         """End everything of this slot: its processes (a private user's, all of them;
         ``stopped``: the caller has just stopped them), its files in the temporary
-        folders, its folder; then free the user id."""
+        folders, its folder (closed to every user but root at once, removed by a
+        process of its own: :func:`remove_later`); then free the user id."""
         if self.private:
-            clean_user(self.uid, stopped=stopped)
-        shutil.rmtree(self.folder, ignore_errors=True)
+            clean_user(self.uid, stopped=stopped, keep=self.folder)
+        remove_later(self.folder)
         lock, self._lock = self._lock, None
         if lock is not None:
             _unlock(self._lock_path, lock)
@@ -84,8 +97,9 @@ def take(fallback_user: str = "nobody") -> Slot | None:
     """A slot for a worker of a root grader: a user of its own where it can be had, else
     ``fallback_user``; None when there is no such user either."""
     private = _take_private()
+    files_left = False
     if private is not None:
-        uid, lock_path, lock = private
+        uid, lock_path, lock, files_left = private
         gid = uid
         lock_folder = os.path.dirname(lock_path)
     else:
@@ -111,11 +125,14 @@ def take(fallback_user: str = "nobody") -> Slot | None:
         lock_folder=lock_folder,
         _lock=lock,
         _lock_path=lock_path,
+        files_left=files_left,
     )
 
 
 def _take_private():
-    """``(uid, lock path, lock descriptor)`` of a user id no one holds, or None."""
+    """``(uid, lock path, lock descriptor, files left)`` of a user id no one holds, or
+    None; ``files left``: what the id's earlier holders may have left in the temporary
+    folders is still to be removed (:meth:`Slot.remove_files_left`)."""
     if not sys.platform.startswith("linux") or os.geteuid() != 0:
         return None
     folder = _lock_folder()
@@ -132,11 +149,13 @@ def _take_private():
         if _known_id(uid):
             _unlock(path, lock)
             continue
-        # A lock file left: its grader may have died and left processes. A new one says
-        # no grader of this boot held the id (the lock folder is on /run), but files in
-        # /tmp or /var/tmp outlive a reboot: they are removed either way.
-        clean_user(uid, stopped=fresh)
-        return uid, path, lock
+        # A lock file left: its grader may have died and left processes and files, all
+        # removed now. A new one says no grader of this boot held the id (the lock folder
+        # is on /run), but files in /tmp or /var/tmp outlive a reboot: they are removed
+        # once the worker has started, before agent code runs (design note 87).
+        if not fresh:
+            clean_user(uid)
+        return uid, path, lock, fresh
     return None
 
 
@@ -282,18 +301,56 @@ def _slot_folders() -> set[int]:
     return found
 
 
-def clean_user(uid: int, stopped: bool = False) -> int:
+def clean_user(uid: int, stopped: bool = False, keep: str = "") -> int:
     """Kill every process of ``uid`` (``stopped``: the caller just did) and remove what it
-    left in the temporary folders (and slot folders named after it); the number of
-    processes killed."""
+    left in the temporary folders (and slot folders named after it but ``keep``); the
+    number of processes killed."""
     from autograder.sandbox import isolation
 
     killed = 0 if stopped else isolation.stop_user(uid)
     remove_files_of(uid)
     for entry in _scan(tempfile.gettempdir()):
-        if entry.name.startswith(f"{PREFIX}{uid}-"):
+        if entry.name.startswith(f"{PREFIX}{uid}-") and entry.path != keep:
             shutil.rmtree(entry.path, ignore_errors=True)
     return killed
+
+
+RM = "/bin/rm"
+_removers: list[int] = []  # the removing processes not yet reaped
+
+
+def remove_later(folder: str) -> None:
+    """Remove ``folder`` without waiting: closed to every user but root now (``chmod
+    0700``: what is in it is nobody else's to reach from here on), then removed by an
+    ``rm -rf`` of its own, which the grader does not wait for (on this machine's disk a
+    folder takes 4 ms to remove, a slot's four folders a sixth of a small grade; design
+    note 87). Without ``rm`` (not Linux) it is removed here."""
+    _reap_removers()
+    try:
+        os.chmod(folder, 0o700)  # root's own folder, in a sticky one: not replaced
+    except OSError:
+        if not os.path.lexists(folder):
+            return
+    if sys.platform.startswith("linux") and os.path.exists(RM) and hasattr(os, "posix_spawn"):
+        null = [(os.POSIX_SPAWN_OPEN, fd, os.devnull, os.O_RDWR, 0) for fd in (0, 1, 2)]
+        try:
+            pid = os.posix_spawn(RM, [RM, "-rf", "--", folder], {}, file_actions=null, setsid=True)
+        except OSError:
+            pass
+        else:
+            _removers.append(pid)
+            return
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def _reap_removers() -> None:
+    for pid in list(_removers):
+        try:
+            done, _status = os.waitpid(pid, os.WNOHANG)
+        except ChildProcessError:
+            done = pid
+        if done:
+            _removers.remove(pid)
 
 
 TEMP_FOLDERS = ("/tmp", "/var/tmp", "/dev/shm", "/run/lock", "/dev/mqueue")
