@@ -51,10 +51,10 @@ def sha256(data: bytes = b""):
 
 def _builtin_sha256():
     try:
-        from _sha2 import sha256  # Python 3.12 and later
+        from _sha2 import sha256  # type: ignore[import-not-found]  # Python 3.12 and later
     except ImportError:
         try:
-            from _sha256 import sha256  # Python 3.10 and 3.11
+            from _sha256 import sha256  # type: ignore[import-not-found]  # 3.10, 3.11
         except ImportError:  # built without its own hashes: hashlib alone
             return None
     return sha256
