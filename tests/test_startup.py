@@ -231,3 +231,28 @@ def test_a_closed_slot_frees_its_id_and_its_folder_goes():
     while os.path.exists(folder) and time.monotonic() < deadline:
         time.sleep(0.01)
     assert not os.path.exists(folder)
+
+
+def test_a_worker_leaves_out_of_its_path_a_checkout_that_a_pth_file_names(tmp_path, monkeypatch):
+    """An editable install names the project's folder in a .pth file; the worker imports
+    the framework from its own folder, and a project folder (closed to other users by a
+    root grader) is not on its path. Other folders of .pth files are."""
+    import site
+
+    from autograder.sandbox import grader
+
+    packages = tmp_path / "site-packages"
+    packages.mkdir()
+    checkout = tmp_path / "another-checkout"
+    (checkout / "autograder" / "sandbox").mkdir(parents=True)
+    (checkout / "autograder" / "sandbox" / "child.py").write_text("", encoding="utf-8")
+    library = tmp_path / "library"
+    library.mkdir()
+    (packages / "__editable__.rlgrade.pth").write_text(f"{checkout}\n", encoding="utf-8")
+    (packages / "library.pth").write_text(f"{library}\nimport os\n", encoding="utf-8")
+    monkeypatch.setattr(site, "getsitepackages", lambda: [str(packages)])
+    grader.site_folders.cache_clear()
+    try:
+        assert grader.site_folders() == (str(packages), str(library))
+    finally:
+        grader.site_folders.cache_clear()

@@ -50,7 +50,10 @@ def site_folders() -> tuple[str, ...]:
     ``site`` costs a worker more than the rest of its start-up (the ``import`` lines of
     ``.pth`` files: an editable install's finder imports pathlib, re and more), and
     agent code needs only the folders. The lines of ``.pth`` files that run code are
-    not run in the worker (nor ``sitecustomize``)."""
+    not run in the worker (nor ``sitecustomize``). A folder that holds the framework
+    (a checkout of the project, which an editable install names) is left out: the worker
+    imports the framework from the folder it is given, and a project's folder is not for
+    the worker's user (a root grader closes its own to other users)."""
     import site
 
     folders: list[str] = []
@@ -73,6 +76,8 @@ def site_folders() -> tuple[str, ...]:
                 if not line or line.startswith(("#", "import ", "import\t")):
                     continue
                 named = os.path.abspath(os.path.join(folder, line))
+                if os.path.exists(os.path.join(named, "autograder", "sandbox", "child.py")):
+                    continue
                 if os.path.isdir(named) and named not in folders:
                     folders.append(named)
     return tuple(folders)
