@@ -9,10 +9,12 @@ machine). With
 revision REV (``git archive``, with this interpreter), and a column gives the ratio; with
 ``--results`` both sides grade a set of submissions (the reference, the stubs, the
 classic's solution and buggy variants of the reference) and every test's verdict, score
-and message is compared. With ``CS188_CLASSIC=DIR`` (a checkout of the classic project,
-solutions filled in) the first row also runs the classic's ``autograder.py
---no-graphics -q Q`` for each of its questions in ``CS188_CLASSIC_QUESTIONS`` (default
-``q1 ... q8``, its eight questions without Pac-Man), one process each, as it grades.
+and message is compared. The baseline runs in a venv of its own that reaches this
+interpreter's packages, without the editable install's .pth file (:func:`plain_python`).
+With ``CS188_CLASSIC=DIR`` (a checkout of the classic project, solutions filled in) the
+first row also runs the classic's ``autograder.py --no-graphics -q Q`` for each of its
+questions in ``CS188_CLASSIC_QUESTIONS`` (default ``q1 ... q8``, its eight questions
+without Pac-Man), one process each, as it grades.
 """
 
 from __future__ import annotations
@@ -42,6 +44,11 @@ BATCH_GOAL = 150.0  # submissions per minute, -j 2
 
 
 CPU = {}  # the last run's CPU time (user + system, with its worker), by command
+PYTHONS: dict[str, str] = {}  # a side's folder -> the interpreter it runs (else this one)
+
+
+def python_of(root: str) -> str:
+    return PYTHONS.get(root, sys.executable)
 
 
 def _children_cpu() -> float:
@@ -64,7 +71,7 @@ def run(command, cwd, env=None) -> float:
 
 def grade_command(root: str, arguments: list[str]) -> list[str]:
     return [
-        sys.executable,
+        python_of(root),
         os.path.join(root, "autograder.py"),
         "--student-dir",
         os.path.join(root, "reference"),
@@ -98,7 +105,25 @@ def export(revision: str, scratch: str) -> str:
         ["git", "archive", revision], cwd=ROOT, capture_output=True, check=True
     ).stdout
     subprocess.run(["tar", "-x", "-C", target], input=archive, check=True)
+    PYTHONS[target] = plain_python(scratch)
     return compiled(target)
+
+
+def plain_python(scratch: str) -> str:
+    """This interpreter in a venv of its own that reaches this one's site-packages by a
+    .pth file naming them (the .pth files in them are not read): the baseline's. A
+    revision before design note 85 would put on its worker's path the checkout that
+    this venv's editable install names, a folder a root grader closes to the worker."""
+    import sysconfig
+
+    venv = os.path.join(scratch, "venv")
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", venv], check=True)
+    python = os.path.join(venv, "Scripts" if os.name == "nt" else "bin", "python")
+    query = "import sysconfig; print(sysconfig.get_paths()['purelib'])"
+    done = subprocess.run([python, "-c", query], capture_output=True, text=True, check=True)
+    with open(os.path.join(done.stdout.strip(), "this-python.pth"), "w", encoding="utf-8") as f:
+        f.write(sysconfig.get_paths()["purelib"] + "\n")
+    return python
 
 
 def submissions(scratch: str) -> dict[str, str]:
@@ -130,7 +155,7 @@ def submissions(scratch: str) -> dict[str, str]:
 
 def verdicts(root: str, student: str, scratch: str) -> dict:
     report = os.path.join(scratch, "report.json")
-    command = [sys.executable, os.path.join(root, "autograder.py"), "--student-dir", student]
+    command = [python_of(root), os.path.join(root, "autograder.py"), "--student-dir", student]
     run(command + ["--no-pictures", "--json", report], root)
     with open(report, encoding="utf-8") as handle:
         data = json.load(handle)
@@ -165,7 +190,7 @@ def batch_rate(root: str, count: int, scratch: str) -> float:
     gradebook = os.path.join(scratch, "grades.csv")
     if os.path.exists(gradebook):
         os.unlink(gradebook)
-    command = [sys.executable, "-m", "autograder", "batch", subs, "--csv", gradebook, "-j", "2"]
+    command = [python_of(root), "-m", "autograder", "batch", subs, "--csv", gradebook, "-j", "2"]
     return count / (run(command, root) / 60)
 
 
