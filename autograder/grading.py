@@ -439,7 +439,7 @@ def grade(
         budget = RunBudget(options.total_timeout_s, options.started)
     session = Session(options, budget, getattr(observer, "progress", None), worker)
     if sum(len(question.tests) for question in questions) > SMALL_GRADE:
-        schema.prepare()  # the compiled validator, loaded while the worker starts
+        schema.prepare(background=True)  # the compiled validator, while the worker works
     try:
         results = _grade_all(questions, session, on_question, observer)
         note = session.worker.note()

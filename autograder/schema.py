@@ -28,6 +28,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 
 from autograder.errors import GraderError
 from autograder.paths import SCHEMA_DIR
@@ -39,6 +40,7 @@ if TYPE_CHECKING:
 _cache: dict[str, dict] = {}
 _compiled: dict[str, Any] = {}  # a schema's name, or an answer schema's JSON -> validator
 _library: list = []  # [the jsonschema_rs module, its registry of our schemas] once loaded
+_loading = threading.Lock()  # one thread loads the library, another waits for it
 
 _TYPES = {
     "object": lambda v: isinstance(v, dict),
@@ -79,20 +81,38 @@ class SchemaViolation(Exception):
 def _rs():
     """``(jsonschema_rs, registry of the published schemas)``, or None without the library."""
     if not _library:
-        try:
-            import jsonschema_rs
-        except ImportError:  # pragma: no cover - the library is a dependency
-            _library.append(None)
-        else:
-            names = sorted(name for name in os.listdir(SCHEMA_DIR) if name.endswith(".json"))
-            resources = [(name, load_schema(name[:-5])) for name in names]
-            _library.append((jsonschema_rs, jsonschema_rs.Registry(resources)))
+        with _loading:
+            if not _library:
+                _library.append(_load_library())
     return _library[0]
 
 
-def prepare() -> None:
-    """Load the compiled validator now (the grader does it while its worker starts)."""
-    _rs()
+def _load_library():
+    try:
+        import jsonschema_rs
+    except ImportError:  # pragma: no cover - the library is a dependency
+        return None
+    names = sorted(name for name in os.listdir(SCHEMA_DIR) if name.endswith(".json"))
+    resources = [(name, load_schema(name[:-5])) for name in names]
+    return jsonschema_rs, jsonschema_rs.Registry(resources)
+
+
+def prepare(background: bool = False) -> None:
+    """Load the compiled validator now; ``background``: in a thread of its own, which the
+    grader's first use of the library waits for (a grade starts it while its worker
+    boots and answers: the import, 20 ms with email, socket, datetime and typing, then
+    costs the grade no time on a machine with a core to spare; design note 88)."""
+    if not background:
+        _rs()
+    elif not _library:
+        threading.Thread(target=_prepare_quietly, daemon=True).start()
+
+
+def _prepare_quietly() -> None:
+    try:
+        _rs()
+    except Exception:  # pragma: no cover - the grader's own use of it will say what failed
+        pass
 
 
 # Below this many items (values, lists and objects) our validator checks a document in

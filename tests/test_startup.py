@@ -256,3 +256,40 @@ def test_a_worker_leaves_out_of_its_path_a_checkout_that_a_pth_file_names(tmp_pa
         assert grader.site_folders() == (str(packages), str(library))
     finally:
         grader.site_folders.cache_clear()
+
+
+def test_the_compiled_validator_loads_in_a_thread_the_first_use_waits_for(monkeypatch):
+    import threading
+
+    from autograder import schema
+
+    loaded_in, release = [], threading.Event()
+
+    def load():
+        release.wait(10)
+        loaded_in.append(threading.current_thread())
+        return "the library"
+
+    monkeypatch.setattr(schema, "_library", [])
+    monkeypatch.setattr(schema, "_load_library", load)
+    schema.prepare(background=True)
+    assert loaded_in == []  # the grade goes on meanwhile
+    release.set()
+    assert schema._rs() == "the library"  # waits for the thread, loads nothing twice
+    assert len(loaded_in) == 1 and loaded_in[0] is not threading.main_thread()
+    schema.prepare(background=True)  # loaded: nothing more
+    assert schema._library == ["the library"]
+
+
+def test_a_validator_that_fails_to_load_in_its_thread_fails_where_it_is_used(monkeypatch):
+    from autograder import schema
+    from autograder.errors import GraderError
+
+    def broken():
+        raise GraderError("no schema file common", "test_cases/schema/common.json")
+
+    monkeypatch.setattr(schema, "_library", [])
+    monkeypatch.setattr(schema, "_load_library", broken)
+    schema.prepare(background=True)  # nothing said in the thread
+    with pytest.raises(GraderError, match="no schema file common"):
+        schema._rs()
