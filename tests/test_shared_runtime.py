@@ -258,4 +258,8 @@ def test_a_full_disk_while_preparing_the_worker_is_a_grader_error(tmp_path, monk
     assert "No space left on device" in str(raised.value)
     assert "nothing was graded" in str(raised.value)
     assert raised.value.path and raised.value.path.endswith("classic_solution")
-    assert taken and not os.path.exists(taken[0].folder), "the slot was given back"
+    assert taken
+    deadline = time.monotonic() + 10  # its folder goes without waiting (design note 87)
+    while os.path.exists(taken[0].folder) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert not os.path.exists(taken[0].folder), "the slot was given back"
