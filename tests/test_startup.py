@@ -293,3 +293,20 @@ def test_a_validator_that_fails_to_load_in_its_thread_fails_where_it_is_used(mon
     schema.prepare(background=True)  # nothing said in the thread
     with pytest.raises(GraderError, match="no schema file common"):
         schema._rs()
+
+
+@pytest.mark.skipif(not hasattr(os, "pidfd_open"), reason="Linux: a process descriptor")
+def test_the_end_of_a_worker_is_seen_when_it_comes_not_at_the_next_poll(monkeypatch):
+    """Popen.wait with a timeout polls with growing sleeps; the grader waits on the
+    process's descriptor instead, so no sleep is needed to see the end."""
+    from autograder.sandbox import grader
+
+    process = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(0.2)"])
+
+    def no_sleeping(seconds):
+        raise AssertionError("slept to poll for the end of a process")
+
+    monkeypatch.setattr(time, "sleep", no_sleeping)
+    grader.wait_for_end(process, 30)
+    assert process.returncode == 0
+    grader.wait_for_end(process, 30)  # ended and reaped: returns at once

@@ -768,7 +768,27 @@ def _kill(process, platform: isolation.Platform) -> None:
             process.kill()
     else:
         process.kill()
+    wait_for_end(process, 5.0)
+
+
+def wait_for_end(process, timeout: float) -> None:
+    """Wait until ``process`` has ended and is reaped, at most ``timeout`` seconds. Where a
+    process descriptor can say when it ends (Linux), that is the moment; Popen.wait with
+    a timeout polls with sleeps that double (0.5 ms, 1, 2, 4...), which cost a grade's
+    end a few milliseconds more than the worker takes to die (design note 89)."""
+    if process.poll() is None and hasattr(os, "pidfd_open"):
+        try:
+            descriptor = os.pidfd_open(process.pid)
+        except OSError:  # ended and reaped already, or no such call in this kernel
+            descriptor = None
+        if descriptor is not None:
+            import select
+
+            try:
+                select.select([descriptor], [], [], timeout)
+            finally:
+                os.close(descriptor)
     try:
-        process.wait(timeout=5)
+        process.wait(timeout=timeout)
     except subprocess.TimeoutExpired:  # pragma: no cover
         pass
