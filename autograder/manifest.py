@@ -28,7 +28,7 @@ FORMAT = "rlgrade.validated/1"
 _schemas_digest: str | None = None
 
 
-# Bytes hashed by the interpreter's own SHA-256 before hashlib takes over (design note 86).
+# Bytes hashed by the interpreter's own SHA-256 before hashlib takes over (design note 89).
 BUILTIN_BYTES = 512 << 10
 _hashed = [0]
 

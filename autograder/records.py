@@ -10,7 +10,7 @@ uses: ``__init__`` (with defaults, and ``field(default_factory=...)``), ``__repr
 ``frozen=True`` attributes that cannot be set again and a ``__hash__`` of the fields.
 Fields are the class's own annotations, in order (no inheritance of fields, no
 ``ClassVar``, no ``InitVar``). For the type checker :func:`record` is
-:func:`dataclasses.dataclass` (docs/design-notes.md, item 84).
+:func:`dataclasses.dataclass` (docs/design-notes.md, item 87).
 """
 
 from __future__ import annotations

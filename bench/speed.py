@@ -112,7 +112,7 @@ def export(revision: str, scratch: str) -> str:
 def plain_python(scratch: str) -> str:
     """This interpreter in a venv of its own that reaches this one's site-packages by a
     .pth file naming them (the .pth files in them are not read): the baseline's. A
-    revision before design note 85 would put on its worker's path the checkout that
+    revision before design note 88 would put on its worker's path the checkout that
     this venv's editable install names, a folder a root grader closes to the worker."""
     import sysconfig
 

@@ -259,7 +259,7 @@ def test_a_full_disk_while_preparing_the_worker_is_a_grader_error(tmp_path, monk
     assert "nothing was graded" in str(raised.value)
     assert raised.value.path and raised.value.path.endswith("classic_solution")
     assert taken
-    deadline = time.monotonic() + 10  # its folder goes without waiting (design note 87)
+    deadline = time.monotonic() + 10  # its folder goes without waiting (design note 90)
     while os.path.exists(taken[0].folder) and time.monotonic() < deadline:
         time.sleep(0.01)
     assert not os.path.exists(taken[0].folder), "the slot was given back"

@@ -152,7 +152,7 @@ def _take_private():
         # A lock file left: its grader may have died and left processes and files, all
         # removed now. A new one says no grader of this boot held the id (the lock folder
         # is on /run), but files in /tmp or /var/tmp outlive a reboot: they are removed
-        # once the worker has started, before agent code runs (design note 87).
+        # once the worker has started, before agent code runs (design note 90).
         if not fresh:
             clean_user(uid)
         return uid, path, lock, fresh
@@ -324,7 +324,7 @@ def remove_later(folder: str) -> None:
     0700``: what is in it is nobody else's to reach from here on), then removed by an
     ``rm -rf`` of its own, which the grader does not wait for (on this machine's disk a
     folder takes 4 ms to remove, a slot's four folders a sixth of a small grade; design
-    note 87). Without ``rm`` (not Linux) it is removed here."""
+    note 90). Without ``rm`` (not Linux) it is removed here."""
     _reap_removers()
     try:
         os.chmod(folder, 0o700)  # root's own folder, in a sticky one: not replaced
