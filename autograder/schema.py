@@ -101,7 +101,7 @@ def prepare(background: bool = False) -> None:
     """Load the compiled validator now; ``background``: in a thread of its own, which the
     grader's first use of the library waits for (a grade starts it while its worker
     boots and answers: the import, 20 ms with email, socket, datetime and typing, then
-    costs the grade no time on a machine with a core to spare; design note 91)."""
+    costs the grade no time on a machine with a core to spare; design note 92)."""
     if not background:
         _rs()
     elif not _library:

@@ -17,7 +17,7 @@ from autograder.records import field, record
 from .conftest import ROOT
 from .test_sandbox import modules_after
 
-# Modules a grade's start does without (design note 87): each costs milliseconds.
+# Modules a grade's start does without (design note 88): each costs milliseconds.
 HEAVY_AT_START = (
     *("dataclasses", "inspect", "typing", "ast", "hashlib", "traceback"),
     *("numpy", "pymunk", "matplotlib"),

@@ -826,7 +826,7 @@ def wait_for_end(process, timeout: float) -> None:
     """Wait until ``process`` has ended and is reaped, at most ``timeout`` seconds. Where a
     process descriptor can say when it ends (Linux), that is the moment; Popen.wait with
     a timeout polls with sleeps that double (0.5 ms, 1, 2, 4...), which cost a grade's
-    end a few milliseconds more than the worker takes to die (design note 92)."""
+    end a few milliseconds more than the worker takes to die (design note 93)."""
     if process.poll() is None and hasattr(os, "pidfd_open"):
         try:
             descriptor = os.pidfd_open(process.pid)
