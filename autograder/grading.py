@@ -11,13 +11,11 @@ code got wrong ends it as not graded (a grader error), and grading goes on.
 from __future__ import annotations
 
 import time
-import traceback
-from dataclasses import dataclass, field
-from typing import cast
 
 from autograder import kinds, schema
 from autograder.budgets import DEFAULT_TIMEOUT_S, RunBudget, short_limit, wall_limit
 from autograder.discovery import Question, TestCase
+from autograder.records import field, record
 from autograder.results import (  # noqa: F401  (TestFailed, NotGraded: for the kinds)
     NotGraded,
     Outcome,
@@ -36,7 +34,7 @@ TEXT_LIMIT = 2000  # characters of an error message or traceback kept from the w
 SMALL_GRADE = 4  # tests: a grade of no more checks its few answers without jsonschema-rs
 
 
-@dataclass
+@record
 class Options:
     agent_dir: str
     timeout_s: float | None = None  # overrides every test's own limit when set
@@ -267,6 +265,8 @@ def judge(test: TestCase, session: Session) -> Outcome:
 
 def describe_fault(error: BaseException) -> str:
     """An exception of the grader's own code, with its last frames (for the instructor)."""
+    import traceback
+
     frames = traceback.extract_tb(error.__traceback__)[-3:]
     where = "; ".join(f"{f.filename.rsplit('/', 1)[-1]}:{f.lineno} in {f.name}" for f in frames)
     text = f"{type(error).__name__}: {bounded(str(error), 300)}"
@@ -402,9 +402,8 @@ def revealed(test: TestCase, session) -> str:
     if not answers:
         return ""  # failed before agent code answered: nothing was expected to show
     try:
-        outcome = kinds.get(test.kind).grade(
-            test, cast(Session, _ReplaySession(answers, session.options))
-        )
+        replay: Session = _ReplaySession(answers, session.options)  # type: ignore[assignment]
+        outcome = kinds.get(test.kind).grade(test, replay)
     except TestFailed as failure:
         return failure.message
     except Exception:  # the first judgement stands; this text is only a courtesy
@@ -476,7 +475,7 @@ def grade(
         budget = RunBudget(options.total_timeout_s, options.started)
     session = Session(options, budget, getattr(observer, "progress", None), worker)
     if sum(len(question.tests) for question in questions) > SMALL_GRADE:
-        schema.prepare()  # the compiled validator, loaded while the worker starts
+        schema.prepare(background=True)  # the compiled validator, while the worker works
     try:
         results = _grade_all(questions, session, on_question, observer)
         note = session.worker.note()

@@ -50,7 +50,10 @@ def site_folders() -> tuple[str, ...]:
     ``site`` costs a worker more than the rest of its start-up (the ``import`` lines of
     ``.pth`` files: an editable install's finder imports pathlib, re and more), and
     agent code needs only the folders. The lines of ``.pth`` files that run code are
-    not run in the worker (nor ``sitecustomize``)."""
+    not run in the worker (nor ``sitecustomize``). A folder that holds the framework
+    (a checkout of the project, which an editable install names) is left out: the worker
+    imports the framework from the folder it is given, and a project's folder is not for
+    the worker's user (a root grader closes its own to other users)."""
     import site
 
     folders: list[str] = []
@@ -73,6 +76,8 @@ def site_folders() -> tuple[str, ...]:
                 if not line or line.startswith(("#", "import ", "import\t")):
                     continue
                 named = os.path.abspath(os.path.join(folder, line))
+                if os.path.exists(os.path.join(named, "autograder", "sandbox", "child.py")):
+                    continue
                 if os.path.isdir(named) and named not in folders:
                     folders.append(named)
     return tuple(folders)
@@ -136,9 +141,9 @@ def framework_key() -> str:
     """A digest of the framework's files as they are now: every path, size, mode, inode
     and change time (a file edited or replaced since gives another key, and so does
     another checkout or copy of the project)."""
-    import hashlib
+    from autograder.manifest import sha256
 
-    digest = hashlib.sha256()
+    digest = sha256()
     for package in FRAMEWORK_PACKAGES:
         for parent, dirs, files in os.walk(os.path.join(ROOT, package)):
             # bytecode written since is not another version (and would make a copy a run)
@@ -359,6 +364,8 @@ class Worker:
         self._stderr = _Tail(process.stderr)
         self._responses = queue.Queue()
         threading.Thread(target=_pump, args=(process.stdout, self._responses), daemon=True).start()
+        if self.slot is not None:  # while the worker boots, before any request is sent
+            self.slot.remove_files_left()
 
     def _granted(self, worker_says: object) -> None:
         """Record what the new worker enforces, add what the grader enforces from outside,
@@ -916,7 +923,27 @@ def _kill(process, platform: isolation.Platform) -> None:
             process.kill()
     else:
         process.kill()
+    wait_for_end(process, 5.0)
+
+
+def wait_for_end(process, timeout: float) -> None:
+    """Wait until ``process`` has ended and is reaped, at most ``timeout`` seconds. Where a
+    process descriptor can say when it ends (Linux), that is the moment; Popen.wait with
+    a timeout polls with sleeps that double (0.5 ms, 1, 2, 4...), which cost a grade's
+    end a few milliseconds more than the worker takes to die (design note 94)."""
+    if process.poll() is None and hasattr(os, "pidfd_open"):
+        try:
+            descriptor = os.pidfd_open(process.pid)
+        except OSError:  # ended and reaped already, or no such call in this kernel
+            descriptor = None
+        if descriptor is not None:
+            import select
+
+            try:
+                select.select([descriptor], [], [], timeout)
+            finally:
+                os.close(descriptor)
     try:
-        process.wait(timeout=5)
+        process.wait(timeout=timeout)
     except subprocess.TimeoutExpired:  # pragma: no cover
         pass
