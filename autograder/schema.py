@@ -105,7 +105,9 @@ def prepare(background: bool = False) -> None:
     if not background:
         _rs()
     elif not _library:
-        threading.Thread(target=_prepare_quietly, daemon=True).start()
+        # Not a daemon: an interpreter that ends while a daemon thread imports the
+        # library (a grade that fails at once) aborts (SIGABRT); exit waits for it.
+        threading.Thread(target=_prepare_quietly).start()
 
 
 def _prepare_quietly() -> None:
