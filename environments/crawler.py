@@ -198,11 +198,10 @@ class CrawlingRobot:
         too) and bodies leave the space, so pymunk's finalizers, in whatever order the
         collector runs them, find no part of the world pointing at a freed one. The
         robot is not driven again. (A rebuild closes the world it replaces.)"""
-        space = self.__dict__.get("space")
+        space = self.__dict__.pop("space", None)
+        self.__dict__.pop("_fast", None)  # C handles into that world: never used again
         if space is None:
             return
-        self.space = None
-        self._fast = None
         space.remove(*space.constraints)
         space.remove(*space.shapes)
         space.remove(*space.bodies)

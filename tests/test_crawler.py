@@ -278,7 +278,7 @@ def test_a_closed_robot_leaves_nothing_in_its_space_and_a_rebuild_closes_the_old
     second = robot.space
     robot.close()
     robot.close()  # twice is fine
-    assert robot.space is None
+    assert not hasattr(robot, "space"), "a closed robot is not driven again"
     assert [list(second.bodies), list(second.shapes), list(second.constraints)] == [[], [], []]
 
 
