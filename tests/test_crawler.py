@@ -78,19 +78,18 @@ def test_reward_is_the_forward_displacement_and_inverting_negates_it():
         assert inverted == -reward  # same physics, no randomness
 
 
+AGENT = {"class": "QLearningAgent", "alpha": 0.8, "epsilon": 0.5, "discount": 0.9}
+ENVIRONMENT = {"type": "crawler", "arm_buckets": 7, "hand_buckets": 9}
+
+
 def test_a_learned_gait_moves_forwards_and_the_inverted_one_backwards():
     from autograder.kinds import crawler_live
     from autograder.sandbox.child import Context
     from environments.loading import load_agent_module
 
     cls = load_agent_module(os.path.join(ROOT, "reference"), "qlearningAgents").QLearningAgent
-    common = {
-        "agent": {"class": "QLearningAgent", "alpha": 0.8, "epsilon": 0.5, "discount": 0.9},
-        "steps": 2500,
-        "seed": 3,
-        "eval_actions": 50,
-    }
-    environment = {"type": "crawler", "arm_buckets": 7, "hand_buckets": 9}
+    common = {"agent": AGENT, "steps": 2500, "seed": 3, "eval_actions": 50}
+    environment = ENVIRONMENT
     ahead, _, _ = crawler_live.train_and_evaluate(
         cls, {**common, "environment": environment}, Context(ROOT)
     )
@@ -297,13 +296,8 @@ def test_training_and_the_graders_replay_take_their_robots_apart(monkeypatch):
 
     monkeypatch.setattr(crawler.CrawlingRobot, "close", close)
     cls = load_agent_module(os.path.join(ROOT, "reference"), "qlearningAgents").QLearningAgent
-    payload = {
-        "agent": {"class": "QLearningAgent", "alpha": 0.8, "epsilon": 0.5, "discount": 0.9},
-        "steps": 30,
-        "seed": 3,
-        "eval_actions": 5,
-        "environment": {"type": "crawler", "arm_buckets": 7, "hand_buckets": 9},
-    }
+    payload = {"agent": AGENT, "steps": 30, "seed": 3, "eval_actions": 5}
+    payload["environment"] = ENVIRONMENT
     taken: list = []
     crawler_live.train_and_evaluate(cls, payload, Context(ROOT), taken=taken)
     assert closed.count(True) == 2, "the training robot and the evaluation's"

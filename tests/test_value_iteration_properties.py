@@ -122,12 +122,8 @@ def test_reference_agrees_with_the_independent_implementation(
         assert abs(agent.getQValue(state, action) - q) <= 1e-9
 
 
-@given(st.one_of(grids().map(Gridworld), finite_mdps()), discounts, st.integers(0, 12))
-def test_the_graders_value_iteration_is_the_plain_definition_to_the_last_bit(
-    mdp, discount, iterations
-):
-    """The grader's own planner (the analysis questions) reads the MDP once; its values
-    are exactly those of max over actions of q_value, round after round."""
+def by_definition(mdp, discount, iterations):
+    """``iterations`` rounds of max over actions of the grader's q_value, from V = 0."""
     from autograder.kinds import _planning
 
     values = {state: 0.0 for state in mdp.getStates()}
@@ -142,6 +138,18 @@ def test_the_graders_value_iteration_is_the_plain_definition_to_the_last_bit(
             )
             for state in mdp.getStates()
         }
+    return values
+
+
+@given(st.one_of(grids().map(Gridworld), finite_mdps()), discounts, st.integers(0, 12))
+def test_the_graders_value_iteration_is_the_plain_definition_to_the_last_bit(
+    mdp, discount, iterations
+):
+    """The grader's own planner (the analysis questions) reads the MDP once; its values
+    are exactly those of max over actions of q_value, round after round."""
+    from autograder.kinds import _planning
+
+    values = by_definition(mdp, discount, iterations)
     fast = _planning.value_iteration(mdp, discount, iterations)
     assert {s: repr(v) for s, v in fast.items()} == {s: repr(v) for s, v in values.items()}
 
@@ -155,17 +163,6 @@ def test_the_graders_value_iteration_stops_early_only_at_an_exact_fixed_point(
     from autograder.kinds import _planning
 
     mdp = Gridworld(rows, noise=noise)
-    values = {state: 0.0 for state in mdp.getStates()}
-    for _ in range(iterations):
-        values = {
-            state: max(
-                (
-                    _planning.q_value(mdp, values, state, action, discount)
-                    for action in mdp.getPossibleActions(state)
-                ),
-                default=0.0,
-            )
-            for state in mdp.getStates()
-        }
+    values = by_definition(mdp, discount, iterations)
     fast = _planning.value_iteration(mdp, discount, iterations)
     assert {s: repr(v) for s, v in fast.items()} == {s: repr(v) for s, v in values.items()}

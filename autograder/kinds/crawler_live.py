@@ -54,29 +54,23 @@ def train_and_evaluate(cls, payload: dict, ctx, curve_every: int = 0, taken=None
     """Train on one robot, evaluate greedily on another; (velocity, curve, bad action).
     The evaluation's actions go to the list ``taken``. Both robots are taken apart at
     the end (:meth:`CrawlingRobot.close`), whatever agent code still holds of them."""
-    from environments import crawler
-
-    robots: list = []
-
-    def robot(space):
-        robots.append(crawler.CrawlingRobot(space))
-        return robots[-1]
-
+    robots: list = []  # every robot made, taken apart however the run ends
     try:
-        return _train_and_evaluate(cls, payload, ctx, curve_every, taken, robot)
+        return _train_and_evaluate(cls, payload, ctx, curve_every, taken, robots)
     finally:
-        for made in robots:
-            made.close()
+        for robot in robots:
+            robot.close()
 
 
-def _train_and_evaluate(cls, payload: dict, ctx, curve_every, taken, CrawlingRobot):
-    from environments.crawler import CrawlerStateSpace, CrawlingRobotEnvironment
+def _train_and_evaluate(cls, payload: dict, ctx, curve_every, taken, robots: list):
+    from environments.crawler import CrawlerStateSpace, CrawlingRobot, CrawlingRobotEnvironment
 
     environment = payload["environment"]
     space = CrawlerStateSpace(environment["arm_buckets"], environment["hand_buckets"])
     invert = environment.get("invert_reward", False)
     random.seed(payload["seed"])
-    env = CrawlingRobotEnvironment(CrawlingRobot(space), invert_reward=invert)
+    robots.append(CrawlingRobot(space))
+    env = CrawlingRobotEnvironment(robots[-1], invert_reward=invert)
     spec = dict(payload["agent"])
     spec.setdefault("numTraining", 10**9)  # the crawler has no episodes to count
     agent = q_learning_replay.make_agent(ctx, cls, spec, env.getPossibleActions)
@@ -112,7 +106,8 @@ def _train_and_evaluate(cls, payload: dict, ctx, curve_every, taken, CrawlingRob
         if curve_every and step % curve_every == 0:
             curve.append({"step": step, "velocity": window / curve_every})
             window = 0.0
-    evaluation = CrawlingRobotEnvironment(CrawlingRobot(space))
+    robots.append(CrawlingRobot(space))
+    evaluation = CrawlingRobotEnvironment(robots[-1])
     start = evaluation.crawlingRobot.x
     for _ in range(payload["eval_actions"]):
         state = evaluation.getCurrentState()
