@@ -209,3 +209,61 @@ def test_a_user_id_new_to_the_lock_folder_still_has_its_files_removed(monkeypatc
     uid, path, lock, files_left = taken
     slot._unlock(path, lock)
     assert cleaned == [] and files_left
+
+
+def q1_request() -> dict:
+    from autograder import kinds
+
+    with open(os.path.join(ROOT, "test_cases", "q1", "01-tiny-column.json"), encoding="utf-8") as f:
+        data = json.load(f)
+    return {"kind": data["kind"], "payload": kinds.get(data["kind"]).payload(data)}
+
+
+def agent_with(tmp_path, code: str) -> str:
+    """The classic solution with ``code`` at the top of valueIterationAgents.py."""
+    folder = tmp_path / "agent"
+    shutil.copytree(os.path.join(ROOT, "tests", "fixtures", "classic_solution"), folder)
+    path = folder / "valueIterationAgents.py"
+    path.write_text(code + path.read_text(encoding="utf-8"), encoding="utf-8")
+    return str(folder)
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "setitimer"), reason="no CPU-time timer")
+def test_an_endless_loop_costs_its_cpu_limit_and_not_a_second_more(tmp_path):
+    """The CPU limit holds to the kernel's tick (a CPU-time timer), not to the whole
+    second RLIMIT_CPU counts in: a request limited to 1.05 s of CPU time ends after its
+    worker's start and about that, where the rlimit alone allowed it 2 s in all."""
+    import resource
+
+    from autograder.sandbox.grader import Worker
+
+    folder = agent_with(tmp_path, "while True:\n    pass\n")
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    with Worker(folder) as worker:
+        response = worker.call(q1_request(), timeout=30, cpu_s=1.05)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    assert response["error"]["class"] == "cpu_limit", response
+    assert "CPU time limit of 1.05 s" in response["error"]["message"]
+    used = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    assert 1.0 < used < 1.65, used
+
+
+@pytest.mark.skipif(not hasattr(os, "register_at_fork"), reason="no fork")
+def test_processes_agent_code_forks_run_at_the_lowest_priority(tmp_path):
+    """A fork bomb's copies share the cores with the worker, whose own CPU time is the
+    limit: at the lowest priority they cannot hold it back until the wall-clock guard."""
+    from autograder.sandbox.grader import Worker
+
+    code = (
+        "import os as _os\n"
+        "_read, _write = _os.pipe()\n"
+        "_child = _os.fork()\n"
+        "if _child == 0:\n"
+        "    _os.write(_write, str(_os.nice(0)).encode())\n"
+        "    _os._exit(0)\n"
+        "_os.waitpid(_child, 0)\n"
+        "raise RuntimeError('the child ran at nice ' + _os.read(_read, 10).decode())\n"
+    )
+    with Worker(agent_with(tmp_path, code)) as worker:
+        response = worker.call(q1_request(), timeout=30, cpu_s=10)
+    assert "the child ran at nice 19" in response["error"]["message"], response

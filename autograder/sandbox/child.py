@@ -299,7 +299,8 @@ def _self_check() -> str:
 
 
 def _limit_cpu(seconds, resource) -> None:
-    """Allow ``seconds`` more CPU time from now (SIGXCPU ends the worker after that).
+    """Allow ``seconds`` more CPU time from now (SIGPROF, or SIGXCPU, ends the worker
+    after that).
 
     Only the soft limit moves: a process other than root can lower its hard limit but
     never raise it again, so a hard limit set for one test would hold every later test
@@ -308,7 +309,19 @@ def _limit_cpu(seconds, resource) -> None:
     if not seconds or resource is None:
         return
     import math
+    import signal
 
+    # The limit itself: a CPU-time timer, to the kernel's tick, whose signal (SIGPROF,
+    # left at its default action) ends the worker. RLIMIT_CPU counts whole seconds, so
+    # alone it allowed up to a second more than the limit (an endless loop's every test
+    # cost that much more); it stays as the backstop for agent code that catches SIGPROF
+    # or rearms the timer.
+    if hasattr(signal, "setitimer"):
+        try:
+            signal.signal(signal.SIGPROF, signal.SIG_DFL)
+            signal.setitimer(signal.ITIMER_PROF, float(seconds))
+        except (ValueError, OSError):
+            pass
     used = sum(os.times()[:2])
     soft = int(math.ceil(used + seconds))
     try:
@@ -317,6 +330,29 @@ def _limit_cpu(seconds, resource) -> None:
             soft = min(soft, hard)
         resource.setrlimit(resource.RLIMIT_CPU, (soft, hard))
     except (ValueError, OSError):
+        pass
+
+
+def _stop_cpu_timer() -> None:
+    """The request is answered: the framework's own work until the next one does not count."""
+    import signal
+
+    if hasattr(signal, "setitimer"):
+        try:
+            signal.setitimer(signal.ITIMER_PROF, 0)
+        except (ValueError, OSError):
+            pass
+
+
+def _lowest_priority() -> None:
+    """In a process that agent code forked: the lowest CPU priority. Its CPU time is not
+    the test's, so a fork bomb's copies, sharing the cores with the worker, would keep its
+    endless loop from reaching the CPU limit until the wall-clock guard (three times as
+    long, both cores busy); at the lowest priority they take only what the worker leaves
+    (C code that forks without Python's fork handlers still meets the guard)."""
+    try:
+        os.nice(19)
+    except OSError:
         pass
 
 
@@ -379,6 +415,8 @@ def serve(agent_dir: str, settings_json: str) -> None:
     enforced = _apply_limits(settings, resource)
     if not portable:
         isolation.become_subreaper()
+        if hasattr(os, "register_at_fork"):
+            os.register_at_fork(after_in_child=_lowest_priority)
     hello = {"hello": True, "enforced": enforced}
     if settings.get("user") is not None:
         hello["failed"] = _bounded(_self_check(), 2000)
@@ -402,6 +440,7 @@ def serve(agent_dir: str, settings_json: str) -> None:
         except BaseException as error:  # agent code may raise anything, even SystemExit
             response = {"ok": False, "error": _describe_error(error, context)}
         finally:
+            _stop_cpu_timer()
             sys.stdout, sys.stderr = sys.__stdout__, sys.__stderr__
         response["output"] = capture.text()
         response["duration_s"] = time.perf_counter() - started

@@ -664,7 +664,7 @@ class Worker:
         tail = self._stderr_tail()
         self.stop()
         name = isolation.signal_name(code)
-        if name == "SIGXCPU":
+        if name in ("SIGXCPU", "SIGPROF"):  # the CPU-time rlimit, or the timer to the tick
             message = f"the agent used more than the CPU time limit of {self._cpu_limit:g} s"
             if self.loading:
                 message += f" while loading {self.loading}.py (an endless loop at import?)"
