@@ -51,6 +51,25 @@ def _seconds(text: str) -> float:
     return value
 
 
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if not 1 <= value <= 8:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of workers from 1 to 8")
+    return value
+
+
+def default_workers() -> int:
+    """Two workers on a machine (or a container's share of one) with two cores or more."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
 def _memory_mb(text: str) -> int:
     try:
         value = int(text)
@@ -137,6 +156,14 @@ def build_parser(prog: str = "autograder.py") -> argparse.ArgumentParser:
         metavar="SECONDS",
         help="time limit of the whole run: when it is reached, grading stops and every "
         "report marks the tests left as not graded (exit code 1)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=_workers,
+        metavar="N",
+        help="grade up to N questions at once, each with a worker process of its own "
+        "(default: 2 on a machine with two cores or more, for grades of 12 tests or "
+        "more; 1 grades one question after another); limits and scores are the same",
     )
     parser.add_argument(
         "--memory-mb",
@@ -415,6 +442,7 @@ def _grade_with(worker, limits: Limits, args, student_dir: str, started: float |
         pictures_dir=None if args.no_pictures else args.feedback_dir,
         all_pictures=args.all_pictures,
         total_timeout_s=args.total_timeout,
+        workers=args.workers if args.workers is not None else default_workers(),
         started=started,
         notes=notes,
     )

@@ -10,6 +10,7 @@ code got wrong ends it as not graded (a grader error), and grading goes on.
 
 from __future__ import annotations
 
+import threading
 import time
 
 from autograder import kinds, schema
@@ -32,6 +33,10 @@ from environments import python2
 OUT_OF_TIME = ("timeout", "cpu_limit")
 TEXT_LIMIT = 2000  # characters of an error message or traceback kept from the worker
 SMALL_GRADE = 4  # tests: a grade of no more checks its few answers without jsonschema-rs
+# A grade of fewer tests uses one worker however many are allowed: a second worker's
+# start (about 50 ms of CPU time) would cost more than grading beside it saves.
+LANES_MIN_TESTS = 12
+_DRAWING = threading.Lock()  # matplotlib's font cache and figures: one drawing at a time
 
 
 @record
@@ -43,6 +48,7 @@ class Options:
     pictures_dir: str | None = "feedback"  # where failure pictures go; None: none
     all_pictures: bool = False  # a picture for every failed grid test, not just the first
     total_timeout_s: float | None = None  # the whole run's budget (--total-timeout)
+    workers: int = 1  # questions graded at once, each lane with a worker of its own
     started: float | None = None  # time.monotonic() when the run began (default: grade())
     notes: list[str] = field(default_factory=list)  # for every report (from before grading)
 
@@ -341,9 +347,10 @@ def grade_question(
             if budget is not None and getattr(session, "budget_reached", False):
                 outcome, out_of_budget = Outcome(False, budget.message, outcome.output), True
             elif not outcome.passed and outcome.graded:
-                outcome.message = _feedback(
-                    question, test, outcome.details, outcome.message, session.options, pictured
-                )
+                with _DRAWING:
+                    outcome.message = _feedback(
+                        question, test, outcome.details, outcome.message, session.options, pictured
+                    )
         result = TestResult(
             id=test.id,
             description=test.description,
@@ -473,15 +480,28 @@ def grade(
     budget = None
     if options.total_timeout_s is not None:
         budget = RunBudget(options.total_timeout_s, options.started)
+    lanes = lanes_for(questions, options.workers)
+    if lanes > 1 and observer is not None:
+        observer = InOrder(observer, questions)
     session = Session(options, budget, getattr(observer, "progress", None), worker)
+    sessions = [session]
     if sum(len(question.tests) for question in questions) > SMALL_GRADE:
         schema.prepare(background=True)  # the compiled validator, while the worker works
     try:
-        results = _grade_all(questions, session, on_question, observer)
-        note = session.worker.note()
+        if lanes > 1:
+            for _ in range(lanes - 1):
+                sessions.append(Session(options, budget, getattr(observer, "progress", None)))
+            results = _grade_in_lanes(questions, sessions, on_question, observer)
+        else:
+            results = _grade_all(questions, session, on_question, observer)
+        worker_notes = [each.worker.note() for each in sessions]
     finally:
-        session.close()
-    notes = list(options.notes) + ([note] if note else [])
+        for each in sessions:
+            each.close()
+    notes = list(options.notes)
+    for note in worker_notes:
+        if note and note not in notes:
+            notes.append(note)
     cut = sum(test.budget_reached for question in results for test in question.tests)
     if cut and budget is not None:
         count = sum(len(question.tests) for question in results)
@@ -498,23 +518,145 @@ def grade(
 def _grade_all(questions, session, on_question, observer=None) -> list[QuestionResult]:
     finished: dict[str, QuestionResult] = {}
     results = []
-    budget = getattr(session, "budget", None)
     for question in questions:
-        unmet = [
-            dep
-            for dep in question.depends_on
-            if dep in finished and finished[dep].score < finished[dep].max_score
-        ]
-        reason = ""
-        if budget is not None and budget.reached:
-            reason = budget.message
-        elif unmet:
-            reason = f"skipped: it builds on {', '.join(unmet)}, which did not get full marks"
-        _hook(observer, "begin_question")(question, reason)
-        result = grade_question(question, session, reason, _hook(observer, "test"))
-        _hook(observer, "end_question")(result)
+        result = _grade_one(question, session, _skip_reason(question, finished, session), observer)
         finished[question.id] = result
         results.append(result)
         if on_question is not None:
             on_question(result)
     return results
+
+
+def _skip_reason(question, finished: dict, session) -> str:
+    budget = getattr(session, "budget", None)
+    unmet = [
+        dep
+        for dep in question.depends_on
+        if dep in finished and finished[dep].score < finished[dep].max_score
+    ]
+    if budget is not None and budget.reached:
+        return budget.message
+    if unmet:
+        return f"skipped: it builds on {', '.join(unmet)}, which did not get full marks"
+    return ""
+
+
+def _grade_one(question, session, reason: str, observer) -> QuestionResult:
+    _hook(observer, "begin_question")(question, reason)
+    result = grade_question(question, session, reason, _hook(observer, "test"))
+    _hook(observer, "end_question")(result)
+    return result
+
+
+def lanes_for(questions, workers: int) -> int:
+    """How many workers grade ``questions`` at once: ``workers``, at most one per
+    question, and one for a grade of fewer than :data:`LANES_MIN_TESTS` tests."""
+    if workers <= 1 or sum(len(question.tests) for question in questions) < LANES_MIN_TESTS:
+        return 1
+    return max(1, min(workers, len(questions)))
+
+
+def _grade_in_lanes(questions, sessions, on_question, observer) -> list[QuestionResult]:
+    """Grade ``questions`` in lanes, one per session (each with a worker of its own), at
+    once: each lane takes the first question, in the questions' order, whose questions
+    it builds on have ended, so a question is skipped exactly as it is when they are
+    graded one after another. The results come back in the questions' order."""
+    finished: dict[str, QuestionResult] = {}
+    pending = list(questions)
+    ids = {question.id for question in questions}
+    failures: list[BaseException] = []
+    changed = threading.Condition()
+
+    def ready(question) -> bool:
+        return all(dep in finished or dep not in ids for dep in question.depends_on)
+
+    def lane(session) -> None:
+        while True:
+            with changed:
+                while True:
+                    if failures or not pending:
+                        return
+                    question = next((each for each in pending if ready(each)), None)
+                    if question is not None:
+                        pending.remove(question)
+                        reason = _skip_reason(question, finished, session)
+                        break
+                    changed.wait()
+            try:
+                result = _grade_one(question, session, reason, observer)
+                if on_question is not None:
+                    with changed:
+                        on_question(result)
+            except BaseException as error:  # the grader's own: raised where grading began
+                with changed:
+                    failures.append(error)
+                    changed.notify_all()
+                return
+            with changed:
+                finished[question.id] = result
+                changed.notify_all()
+
+    threads = [threading.Thread(target=lane, args=(each,), daemon=True) for each in sessions[1:]]
+    for thread in threads:
+        thread.start()
+    try:
+        lane(sessions[0])
+    except BaseException as error:  # KeyboardInterrupt, say: the other lanes take no more
+        with changed:
+            failures.append(error)
+            changed.notify_all()
+        raise
+    for thread in threads:
+        thread.join()
+    if failures:
+        raise failures[0]
+    return [finished[question.id] for question in questions]
+
+
+class InOrder:
+    """An observer's events from questions graded at once, passed on in the questions'
+    order: the first question that has not ended is told as it runs (each test's line as
+    it ends, its progress); a later question's events wait until every question before it
+    has ended, then come at once."""
+
+    def __init__(self, observer, questions):
+        self.observer = observer
+        self.order = [question.id for question in questions]
+        self.question_of = {id(test): q.id for q in questions for test in q.tests}
+        self.head = 0  # the index in ``order`` of the question told as it runs
+        self.waiting: dict[str, list] = {question_id: [] for question_id in self.order}
+        self.ended: set[str] = set()
+        self.lock = threading.RLock()
+        if getattr(observer, "progress", None) is None:
+            self.progress = None  # type: ignore[assignment]  # nothing asks the worker for it
+
+    def _event(self, question_id: str, name: str, *args) -> None:
+        with self.lock:
+            if self.head < len(self.order) and self.order[self.head] == question_id:
+                _hook(self.observer, name)(*args)
+            else:
+                self.waiting.setdefault(question_id, []).append((name, args))
+            if name == "end_question":
+                self.ended.add(question_id)
+            while self.head < len(self.order) and self.order[self.head] in self.ended:
+                self.head += 1
+                if self.head < len(self.order):
+                    for waited, waited_args in self.waiting.pop(self.order[self.head], []):
+                        _hook(self.observer, waited)(*waited_args)
+
+    def begin_question(self, question, note: str = "") -> None:
+        self._event(question.id, "begin_question", question, note)
+
+    def test(self, question, result) -> None:
+        self._event(question.id, "test", question, result)
+
+    def end_question(self, result) -> None:
+        self._event(result.id, "end_question", result)
+
+    def progress(self, test, progress, elapsed_s: float) -> None:
+        with self.lock:  # only the question told as it runs shows its progress
+            if (
+                self.head < len(self.order)
+                and self.question_of.get(id(test)) == self.order[self.head]
+            ):
+                _hook(self.observer, "progress")(test, progress, elapsed_s)

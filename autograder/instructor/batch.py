@@ -72,6 +72,8 @@ def grade_folder(project: str, student_dir: str, extra=(), timeout: float = 900)
             report,
             "--no-color",
             "--no-pictures",  # a gradebook needs scores, not pictures in the project folder
+            "--workers",  # batch's own -j shares the cores among submissions
+            "1",
             "--total-timeout",
             f"{budget_within(timeout):g}",
             *extra,
