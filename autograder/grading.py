@@ -490,7 +490,9 @@ def grade(
     try:
         if lanes > 1:
             for _ in range(lanes - 1):
-                sessions.append(Session(options, budget, getattr(observer, "progress", None)))
+                lane = Session(options, budget, getattr(observer, "progress", None))
+                lane.hung_modules = session.hung_modules  # a file that hung is not loaded again
+                sessions.append(lane)
             results = _grade_in_lanes(questions, sessions, on_question, observer)
         else:
             results = _grade_all(questions, session, on_question, observer)
@@ -628,7 +630,7 @@ class InOrder:
         self.ended: set[str] = set()
         self.lock = threading.RLock()
         if getattr(observer, "progress", None) is None:
-            self.progress = None  # type: ignore[assignment]  # nothing asks the worker for it
+            self.progress = None  # nothing asks the worker for it
 
     def _event(self, question_id: str, name: str, *args) -> None:
         with self.lock:

@@ -79,7 +79,7 @@ def test_total_timeout_stops_cleanly_and_writes_every_report(tmp_path):
     result = run_cli(
         "--student-dir", folder, "-q", "q1,q6", "--timeout", "30", "--total-timeout", "6",
         "--json", out / "r.json", "--junit", out / "r.xml", "--gradescope", out / "gs.json",
-        "--html", out / "r.html",
+        "--html", out / "r.html", "--workers", "1",  # two would grade q6 beside q1's loop
     )  # fmt: skip
     elapsed = time.perf_counter() - started
     assert result.returncode == 1, result.stderr
@@ -163,9 +163,13 @@ def test_a_file_that_never_finishes_loading_costs_one_time_limit(tmp_path):
     )
     report, elapsed = graded_attack(folder, tmp_path, "q1,q4,q6")
     by_id = {q["id"]: q for q in report["questions"]}
-    first, *others = by_id["q1"]["tests"] + by_id["q4"]["tests"]
-    assert "while loading valueIterationAgents.py (an endless loop at import?)" in first["message"]
-    for test in others:  # not loaded again: no more waiting
+    hung = "while loading valueIterationAgents.py (an endless loop at import?)"
+    tests = by_id["q1"]["tests"] + by_id["q4"]["tests"]
+    loading = [test for test in tests if hung in test["message"]]
+    # The first test, and q4's first where two workers load the file at the same time
+    # (--workers 2, the default here): once per worker, the lanes side by side.
+    assert tests[0] in loading and len(loading) <= 2, [t["message"] for t in tests]
+    for test in [test for test in tests if test not in loading]:  # not loaded again
         assert (
             "did not finish loading within the time limit of 2 s in an earlier test"
             in (test["message"])
