@@ -23,6 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 from autograder import writeup
 from autograder.errors import GraderError
+from autograder.instructor import warm
 from autograder.paths import ROOT, shown
 
 # Flags of the runners capped for a smoke run: values that keep each command to a few
@@ -111,13 +112,13 @@ def prepare(line: str, scratch: str, reference_dir: str, quick: bool) -> tuple[l
     return args, accepted
 
 
-def run(line: str, scratch: str, reference_dir: str, quick: bool) -> list[str]:
-    """Run one command line; the files it wrote. ValueError says why it did not run."""
+def run(line: str, scratch: str, reference_dir: str, quick: bool, runner=None) -> list[str]:
+    """Run one command line; the files it wrote. ValueError says why it did not run.
+    ``runner(args, cwd, timeout)`` runs it (one of :func:`autograder.instructor.warm.pool`'s;
+    by default a new process)."""
     args, accepted = prepare(line, scratch, reference_dir, quick)
     try:
-        result = subprocess.run(
-            args, cwd=scratch, capture_output=True, text=True, timeout=TIMEOUT_S, check=False
-        )
+        result = (runner or warm.cold)(args, scratch, TIMEOUT_S)
     except subprocess.TimeoutExpired:
         raise ValueError(f"did not finish in {TIMEOUT_S} s") from None
     if result.returncode not in accepted:
@@ -138,13 +139,13 @@ def check(test_dir: str, questions, reference_dir: str, jobs: int = 2) -> int:
             if command.line not in by_line or command.block == "picture":
                 by_line[command.line] = (found, command)
     work = list(by_line.values())
-    with tempfile.TemporaryDirectory() as scratch:
+    with tempfile.TemporaryDirectory() as scratch, warm.pool(jobs) as runner:
 
         def smoke(item):
             found, command = item
             folder = tempfile.mkdtemp(dir=scratch)
             try:
-                written = run(command.line, folder, reference_dir, quick=True)
+                written = run(command.line, folder, reference_dir, True, runner)
             except ValueError as error:
                 return found, command, str(error)
             if command.block == "picture" and not any(
@@ -199,13 +200,13 @@ def write(
         )
     ]
     drawn: dict[tuple[str, str], list[tuple[str, bytes]]] = {}
-    with tempfile.TemporaryDirectory() as scratch:
+    with tempfile.TemporaryDirectory() as scratch, warm.pool(jobs) as runner:
 
         def draw(job):
             qid, number, line = job
             folder = tempfile.mkdtemp(dir=scratch)
             try:
-                written = run(line, folder, reference_dir, quick=False)
+                written = run(line, folder, reference_dir, False, runner)
             except ValueError as error:
                 raise GraderError(
                     f"the picture command {line!r} {error}",

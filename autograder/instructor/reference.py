@@ -3,7 +3,9 @@ expectations with. They run in a worker process, exactly as students' code does.
 
 from __future__ import annotations
 
+import json
 import re
+from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
 from autograder.errors import GraderError
@@ -24,6 +26,8 @@ class ReferenceRunner:
         self.worker = Worker(reference_dir)
         self.where = ""
         self.cpu_s = 0.0  # CPU time the reference's worker spent on requests so far
+        self._kinds_run: set = set()  # a kind's first request also pays for its imports
+        self._recorded: dict | None = None  # request -> (response, cpu_s), while recording
 
     def __call__(self, kind: str):
         def run(payload):
@@ -39,11 +43,31 @@ class ReferenceRunner:
 
     def call(self, request: dict) -> dict:
         """The worker's response to ``request``; its CPU time is added to ``cpu_s``."""
+        key = json.dumps(request, sort_keys=True) if self._recorded is not None else None
+        if key is not None and key in self._recorded:
+            text, cost = self._recorded[key]
+            self.cpu_s += cost
+            return json.loads(text)
         response = self.worker.call(request, timeout=REFERENCE_TIMEOUT_S)
         cost = response.get("cpu_s")
         if isinstance(cost, float) and cost >= 0:
             self.cpu_s += cost
+            if key is not None and response.get("ok") and request.get("kind") in self._kinds_run:
+                self._recorded[key] = (json.dumps(response), cost)
+        self._kinds_run.add(request.get("kind"))
         return response
+
+    @contextmanager
+    def recording(self):
+        """Within it, a request asked again is answered as the worker answered it the
+        first time, at the CPU time it cost then (the same work, without doing it twice),
+        unless that was its kind's first request (which also paid for the kind's imports:
+        it runs again, as it did before there was this record)."""
+        self._recorded = {}
+        try:
+            yield
+        finally:
+            self._recorded = None
 
     def grading_cost(self, test) -> tuple[float, Outcome]:
         """``(CPU seconds, outcome)`` of grading ``test`` (a TestCase) with the reference,

@@ -15,6 +15,7 @@ again (:mod:`autograder.manifest`).
 from __future__ import annotations
 
 import copy
+import json
 import os
 
 from autograder import compare, discovery, kinds, manifest
@@ -92,15 +93,37 @@ def verify_test(test, runner: ReferenceRunner) -> None:
     kind = kinds.get(test.kind)
     where = shown(test.path)
     runner.where = where
+    with runner.recording():  # the grade below asks what generate asked: answered once
+        try:
+            derived = kind.generate(kind.skeleton(_copied(test.data)), runner(test.kind))
+        except ValueError as error:
+            raise GraderError(str(error), where) from None
+        difference = _first_difference(test.data, derived, compare.tolerance_of(test.data))
+        if difference:
+            field, message = difference
+            raise GraderError(message, where, field or "(top level)")
+        check_time_limit(test, runner, where)
+
+
+def _copied(data: dict) -> dict:
+    """A deep copy of a test file's data (JSON: the text's copy is a deep copy, and cheaper
+    than :func:`copy.deepcopy`)."""
     try:
-        derived = kind.generate(kind.skeleton(copy.deepcopy(test.data)), runner(test.kind))
-    except ValueError as error:
-        raise GraderError(str(error), where) from None
-    difference = _difference(test.data, derived, compare.tolerance_of(test.data), "")
-    if difference:
-        field, message = difference
-        raise GraderError(message, where, field or "(top level)")
-    check_time_limit(test, runner, where)
+        return json.loads(json.dumps(data))
+    except (TypeError, ValueError):
+        return copy.deepcopy(data)
+
+
+def _first_difference(stored, fresh, tolerance):
+    """:func:`_difference` from the top, which walks only when the two differ as text: the
+    same JSON text (NaN and infinities refused) is the same values of the same types,
+    where the walk finds nothing."""
+    try:
+        if json.dumps(stored, allow_nan=False) == json.dumps(fresh, allow_nan=False):
+            return None
+    except (TypeError, ValueError):
+        pass
+    return _difference(stored, fresh, tolerance, "")
 
 
 def check_time_limit(test, runner: ReferenceRunner, where: str) -> None:
