@@ -52,14 +52,15 @@ def build_test(
         raise GraderError(f"unknown kind {data.get('kind')!r}", where, "kind") from None
     data = kind.skeleton(kind.from_spec(data))
     runner.where = where
-    try:
-        data = kind.generate(data, runner(data["kind"]))
-    except ValueError as error:
-        raise GraderError(str(error), where) from None
-    schema.validate(data, "test", where)
-    schema.validate(data, data["kind"], where)
-    if "timeout_s" not in spec:
-        data = with_time_limit(data, runner, where, stored_limit)
+    with runner.recording():  # the limit's first grade asks what generating asked
+        try:
+            data = kind.generate(data, runner(data["kind"]))
+        except ValueError as error:
+            raise GraderError(str(error), where) from None
+        schema.validate(data, "test", where)
+        schema.validate(data, data["kind"], where)
+        if "timeout_s" not in spec:
+            data = with_time_limit(data, runner, where, stored_limit)
     return data
 
 

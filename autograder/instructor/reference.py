@@ -45,7 +45,7 @@ class ReferenceRunner:
         """The worker's response to ``request``; its CPU time is added to ``cpu_s``."""
         key = json.dumps(request, sort_keys=True) if self._recorded is not None else None
         if key is not None and key in self._recorded:
-            text, cost = self._recorded[key]
+            text, cost = self._recorded.pop(key)
             self.cpu_s += cost
             return json.loads(text)
         response = self.worker.call(request, timeout=REFERENCE_TIMEOUT_S)
@@ -59,10 +59,11 @@ class ReferenceRunner:
 
     @contextmanager
     def recording(self):
-        """Within it, a request asked again is answered as the worker answered it the
-        first time, at the CPU time it cost then (the same work, without doing it twice),
-        unless that was its kind's first request (which also paid for the kind's imports:
-        it runs again, as it did before there was this record)."""
+        """Within it, a request asked a second time is answered as the worker answered it
+        the first time, at the CPU time it cost then (the same work, not done twice; a
+        third time runs again, so that generate's least of two runs is of two runs),
+        unless the first was its kind's first request (which also paid for the kind's
+        imports: it runs again, as it did before there was this record)."""
         self._recorded = {}
         try:
             yield
