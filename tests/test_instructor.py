@@ -9,6 +9,8 @@ import shutil
 
 import pytest
 
+from autograder.instructor import warm
+
 from .conftest import ROOT
 
 TEST_CASES = os.path.join(ROOT, "test_cases")
@@ -235,3 +237,35 @@ def test_batch_grades_every_submission_and_resumes(cli, tmp_path, vi_in_place):
     assert "graded 0 submissions (9 already" in result.stdout
     assert result.returncode == 1 and "2 submissions could not be graded" in result.stderr
     assert gradebook.read_text() == rows_before
+
+
+@pytest.mark.skipif(not warm.available(), reason="warm interpreters fork: Linux only")
+def test_a_command_ends_in_a_warm_interpreter_as_it_ends_in_a_new_one(tmp_path):
+    """What verify and handout see of a write-up's command: its exit code, its output, the
+    folder and arguments it ran with, a time-out, whether it runs warm or alone."""
+    import subprocess
+    import sys
+
+    scripts = {
+        "prints.py": "import os, sys\nprint(sys.argv, os.getcwd(), sys.path[0])\n"
+        "print('to stderr', file=sys.stderr)\n",
+        "exits.py": "import sys\nsys.exit(3)\n",
+        "says.py": "import sys\nsys.exit('a sentence')\n",
+        "raises.py": "import atexit\natexit.register(print, 'at exit')\nraise KeyError('x')\n",
+        "reads.py": "import sys\nprint(repr(sys.stdin.read()))\n",
+    }
+    for name, text in scripts.items():
+        (tmp_path / name).write_text(text)
+    folder = tmp_path / "here"
+    folder.mkdir()
+    lines = [[sys.executable, str(tmp_path / name), "-x", "1"] for name in scripts]
+    lines.append([sys.executable, "-m", "environments.gridworld", "--no-such-flag"])
+    with warm.pool(2) as run:
+        for args in lines:
+            warmed, alone = run(args, str(folder), 60), warm.cold(args, str(folder), 60)
+            assert (warmed.returncode, warmed.stdout) == (alone.returncode, alone.stdout), args
+            assert warmed.stderr.splitlines()[-1:] == alone.stderr.splitlines()[-1:], args
+        (tmp_path / "sleeps.py").write_text("import time\ntime.sleep(30)\n")
+        with pytest.raises(subprocess.TimeoutExpired):
+            run([sys.executable, str(tmp_path / "sleeps.py")], str(folder), 0.5)
+        assert run(lines[1], str(folder), 60).returncode == 3  # still serving

@@ -98,9 +98,15 @@ def _text_of(path: str) -> str:
 
 
 def cold(args: list, cwd: str, timeout: float) -> subprocess.CompletedProcess:
-    """``args`` run in a new process, in ``cwd``."""
+    """``args`` run in a new process, in ``cwd`` (stdin from ``/dev/null``, as warm)."""
     return subprocess.run(
-        args, cwd=cwd, capture_output=True, text=True, timeout=timeout, check=False
+        args,
+        cwd=cwd,
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
     )
 
 
