@@ -43,17 +43,19 @@ class ReferenceRunner:
 
     def call(self, request: dict) -> dict:
         """The worker's response to ``request``; its CPU time is added to ``cpu_s``."""
-        key = json.dumps(request, sort_keys=True) if self._recorded is not None else None
-        if key is not None and key in self._recorded:
-            text, cost = self._recorded.pop(key)
+        recorded = self._recorded
+        key = json.dumps(request, sort_keys=True) if recorded is not None else ""
+        if recorded is not None and key in recorded:
+            text, cost = recorded.pop(key)
             self.cpu_s += cost
             return json.loads(text)
         response = self.worker.call(request, timeout=REFERENCE_TIMEOUT_S)
         cost = response.get("cpu_s")
         if isinstance(cost, float) and cost >= 0:
             self.cpu_s += cost
-            if key is not None and response.get("ok") and request.get("kind") in self._kinds_run:
-                self._recorded[key] = (json.dumps(response), cost)
+            warm = request.get("kind") in self._kinds_run
+            if recorded is not None and response.get("ok") and warm:
+                recorded[key] = (json.dumps(response), cost)
         self._kinds_run.add(request.get("kind"))
         return response
 

@@ -5,9 +5,9 @@ same way; most of a picture command's CPU time was Python importing numpy, matpl
 and pymunk again (0.9 of its 1.3 s). Where ``os.fork`` is safe to use (Linux), each of
 :func:`pool`'s jobs starts one interpreter (``python -m autograder.instructor.warm``)
 that imports those libraries once; for every command it forks, and the fork runs the
-command's script or module as ``python`` would (its own session, the folder the
-command runs in, its own ``sys.argv`` and ``sys.path[0]``, stdin from ``/dev/null``,
-stdout and stderr into files, the exit code as ``python`` gives it). Only third-party
+command's script or module as ``python`` would (in the folder the command runs in, with
+its own ``sys.argv`` and ``sys.path[0]``, stdin from ``/dev/null``, stdout and stderr
+into files, Ctrl-C as a new process gets it, the exit code as ``python`` gives it). Only third-party
 libraries are imported ahead: every module of the project (the command's own, and
 what it imports) runs fresh in the fork, and the project imports those libraries
 where it uses them (``from matplotlib.figure import Figure``), so a command that
@@ -147,7 +147,9 @@ def serve() -> None:
     """Import :data:`PRELOAD`, then answer each request line with the command's end."""
     import gc
     import importlib
+    import signal
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is for the command running
     for name in PRELOAD:
         try:
             importlib.import_module(name)
@@ -169,7 +171,10 @@ def _wait(pid: int, timeout: float) -> dict:
     import signal
 
     deadline = time.monotonic() + timeout
-    watch = os.pidfd_open(pid) if hasattr(os, "pidfd_open") else None
+    try:
+        watch = os.pidfd_open(pid)  # Linux 5.3 and later
+    except (AttributeError, OSError):
+        watch = None
     try:
         while True:
             done, status, usage = os.wait4(pid, os.WNOHANG)
@@ -178,10 +183,7 @@ def _wait(pid: int, timeout: float) -> dict:
                 return {"code": os.waitstatus_to_exitcode(status), "cpu_s": cpu}
             left = deadline - time.monotonic()
             if left <= 0:
-                try:
-                    os.killpg(pid, signal.SIGKILL)  # the command and what it started
-                except OSError:
-                    pass
+                os.kill(pid, signal.SIGKILL)  # as subprocess.run's timeout does
                 os.waitpid(pid, 0)
                 return {"timed_out": True}
             if watch is not None:
@@ -226,10 +228,11 @@ def _command(request: dict):
     """In the fork: run the command line; what ``python`` would exit with."""
     import random
     import runpy
+    import signal
     import traceback
 
     args, cwd = request["args"], request["cwd"]
-    os.setsid()
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     os.chdir(cwd)
     for fd, path, flags in (
         (0, os.devnull, os.O_RDONLY),
