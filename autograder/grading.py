@@ -240,9 +240,16 @@ class Session:
         self.worker.close()
 
 
+_ANSWER_SCHEMAS: dict = {}  # a kind -> (its answer schema, schema.schema_key of it)
+
+
 def checked_answer(kind, answer) -> dict:
     """``answer`` when it has the shape of the kind's answer schema; else TestFailed."""
-    problem = schema.problem(answer, kind.answer_schema())
+    shape = _ANSWER_SCHEMAS.get(kind)
+    if shape is None:
+        answer_schema = kind.answer_schema()
+        shape = _ANSWER_SCHEMAS[kind] = (answer_schema, schema.schema_key(answer_schema))
+    problem = schema.problem(answer, *shape)
     if problem:
         raise TestFailed(
             f"the answer from your agent's process is malformed ({problem}), so the grader "

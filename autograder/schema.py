@@ -25,6 +25,7 @@ below does all the work, as slowly as before.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import os
@@ -126,16 +127,16 @@ SMALL_DOCUMENT = 300
 
 def _small(document, limit: int = SMALL_DOCUMENT) -> bool:
     """Whether ``document`` holds at most ``limit`` items (stops counting past it)."""
-    stack, count = [document], 0
+    if not isinstance(document, (dict, list)):
+        return True
+    stack, count = [document], 1
     while stack:
         value = stack.pop()
-        count += 1
+        items = value.values() if isinstance(value, dict) else value
+        count += len(items)
         if count > limit:
             return False
-        if isinstance(value, dict):
-            stack.extend(value.values())
-        elif isinstance(value, list):
-            stack.extend(value)
+        stack += [item for item in items if isinstance(item, (dict, list))]
     return True
 
 
@@ -171,7 +172,7 @@ def validate(document, schema_name: str, path: str | None = None, library: bool 
     if library and _accepted(document, schema_name, schema, published=True):
         return
     try:
-        _check(document, schema, schema, "")
+        _compiled_check(schema_name, schema)(document, "")
     except SchemaViolation as violation:
         raise GraderError(violation.message, path, violation.field or "(top level)") from None
 
@@ -184,19 +185,26 @@ def is_valid(document, schema_name: str, library: bool = True) -> bool:
     return True
 
 
-def problem(document, schema: dict) -> str | None:
-    """Where and how ``document`` breaks ``schema`` (a schema given as a dict), or None."""
+def problem(document, schema: dict, key: str | None = None) -> str | None:
+    """Where and how ``document`` breaks ``schema`` (a schema given as a dict), or None;
+    ``key``: the schema's JSON with sorted keys (:func:`schema_key`), when known."""
+    if key is None:
+        key = schema_key(schema)
     if not _small(document):  # by the document alone: a verdict never depends on what ran before
-        key = json.dumps(schema, sort_keys=True)
         if _accepted(document, key, schema, published=False):
             return None
     try:
-        _check(document, schema, schema, "")
+        _compiled_check(key, schema)(document, "")
     except SchemaViolation as violation:
         return f"{violation.field or '(top level)'}: {violation.message}"
     except RecursionError:
         return "(top level): nested too deeply"
     return None
+
+
+def schema_key(schema: dict) -> str:
+    """What names ``schema`` (a dict) among the compiled validators."""
+    return json.dumps(schema, sort_keys=True)
 
 
 def _resolve(ref: str, root: dict) -> tuple[dict, dict]:
@@ -290,25 +298,346 @@ def _check(value, schema: dict, root: dict, field: str) -> None:
                 _check(item, schema["items"], root, _join(field, index))
     for keyword in ("anyOf", "oneOf"):
         if keyword in schema:
-            failures, matched = [], 0
-            for option in schema[keyword]:
-                if not _may_match(value, option):
-                    failures.append(SchemaViolation(field, "another type"))
-                    continue
+            forms = [
+                (functools.partial(_may_match, schema=option), _interpreted(option, root))
+                for option in schema[keyword]
+            ]
+            hint = schema.get("description", "none of the allowed forms matches")
+            _choose(value, field, keyword, forms, hint)
+
+
+def _choose(value, field: str, keyword: str, forms, hint: str) -> None:
+    """``anyOf`` or ``oneOf`` of ``forms``, pairs ``(may_match(value), check(value,
+    field))``: how many forms match, else the deepest failure."""
+    failures, matched = [], 0
+    for may_match, check in forms:
+        if not may_match(value):
+            failures.append(SchemaViolation(field, "another type"))
+            continue
+        try:
+            check(value, field)
+        except SchemaViolation as violation:
+            failures.append(violation)
+            continue
+        matched += 1
+        if keyword == "anyOf":
+            break  # one form is enough
+    if matched == 0:
+        # The deepest failure usually names the real mistake.
+        deepest = max(failures, key=lambda v: len(v.field))
+        if deepest.field != field:
+            raise deepest
+        raise SchemaViolation(field, f"{_describe(value)}: {hint}")
+    if keyword == "oneOf" and matched > 1:
+        raise SchemaViolation(field, "matches more than one of the allowed forms")
+
+
+# -- our validator, compiled ------------------------------------------------------------
+# ``_check`` reads a schema as it walks a document: at every value it looks up each
+# keyword it knows, so refusing a 15,000-item answer took about 40 ms. ``_compile`` reads
+# each node of a schema once into a function ``(value, field)`` that makes only that
+# node's checks, in ``_check``'s order and with its messages; the first violation raises,
+# as there. A node it cannot read ahead (a boolean schema, an unknown type name) is left
+# to ``_check``. The tests hold the two to the same verdict and message.
+_ours: dict[str, Any] = {}  # a schema's name, or an answer schema's JSON -> its function
+
+# The type tests of ``_TYPES`` that are one isinstance, as a bound C method (no frame).
+_CLASS_OF: dict[str, type] = {"object": dict, "array": list, "string": str, "null": type(None)}
+
+
+def _compiled_check(key: str, schema: dict):
+    """The compiled ``_check`` of the root ``schema``, made once per ``key``."""
+    found = _ours.get(key)
+    if found is None:
+        found = _ours[key] = _compile(schema, schema, {})
+    return found
+
+
+def _compile(schema, root: dict, memo: dict):
+    """The function that does what ``_check(value, schema, root, field)`` does; ``memo``
+    holds the nodes compiled so far (a node may be reached twice, or from itself)."""
+    key = (id(schema), id(root))
+    if key not in memo:
+        made: list = []
+        memo[key] = lambda value, field: made[0](value, field)  # while it is compiled
+        try:
+            check = _compile_node(schema, root, memo)
+        except Exception:  # a node ours cannot read ahead: _check reads it as it goes
+            check = _interpreted(schema, root)
+        made.append(check)
+        memo[key] = check
+    return memo[key]
+
+
+def _interpreted(schema, root: dict):
+    def check(value, field):
+        _check(value, schema, root, field)
+
+    return check
+
+
+def _type_test(names: list):
+    """``_TYPES``' test of ``names``, one function."""
+    tests = [_CLASS_OF[n].__instancecheck__ if n in _CLASS_OF else _TYPES[n] for n in names]
+    if len(tests) == 1:
+        return tests[0]
+    return lambda value: any(test(value) for test in tests)
+
+
+# The steps of a node, in _check's order, and the one that may take the type test in.
+_ORDER = ("$ref", "type", "const", "enum", "bounds", "length", "object", "array")
+_TYPED = {"object": "object", "array": "array", "string": "length"}
+
+
+def _compile_node(schema: dict, root: dict, memo: dict):
+    if not isinstance(schema, dict):
+        raise TypeError("a boolean schema")
+    present = [word for word in _ORDER if _has(schema, word)]
+    expected = schema.get("type")
+    names: list = []
+    if "type" in present:
+        names = expected if isinstance(expected, list) else [expected]
+    test = _type_test(names) if names else None
+    typed = None  # the type's name, when the step after its test is the one of its type
+    if len(names) == 1 and names[0] in _TYPED:
+        at = present.index("type")
+        if present[at + 1 : at + 2] == [_TYPED[names[0]]]:
+            typed = names[0]
+            present.remove("type")
+    steps = []
+    for word in present:
+        if word == "$ref":
+            steps.append(_ref_step(schema["$ref"], root, memo))
+        elif word == "type":
+            steps.append(_type_step(test, " or ".join(names)))
+        elif word == "const":
+            steps.append(_const_step(schema["const"]))
+        elif word == "enum":
+            steps.append(_enum_step(schema["enum"]))
+        elif word == "bounds":
+            steps.append(_bounds_step(schema))
+        elif word == "length":
+            steps.append(_length_step(schema, typed))
+        elif word == "object":
+            steps.append(_object_step(schema, root, memo, typed))
+        else:
+            steps.append(_array_step(schema, root, memo, typed))
+    for keyword in ("anyOf", "oneOf"):
+        if keyword in schema:
+            steps.append(_choice_step(keyword, schema, root, memo))
+    return _in_turn(steps)
+
+
+def _has(schema: dict, word: str) -> bool:
+    """Whether ``schema`` has the checks of the step ``word`` (see ``_check``)."""
+    if word == "type":
+        return schema.get("type") is not None
+    if word == "bounds":
+        return any(w in schema for w in ("minimum", "maximum", "exclusiveMinimum"))
+    if word == "length":
+        return "minLength" in schema or "maxLength" in schema
+    if word == "object":
+        extra = schema.get("additionalProperties", True)
+        return bool(
+            schema.get("required", ())
+            or schema.get("propertyNames") is not None
+            or schema.get("properties", {})
+            or extra is False
+            or isinstance(extra, dict)
+        )
+    if word == "array":
+        return any(w in schema for w in ("minItems", "maxItems", "prefixItems", "items"))
+    return word in schema
+
+
+def _in_turn(steps: list):
+    if not steps:
+        return lambda value, field: None
+    if len(steps) == 1:
+        return steps[0]
+    if len(steps) == 2:
+        first, second = steps
+
+        def both(value, field):
+            first(value, field)
+            second(value, field)
+
+        return both
+
+    def every(value, field):
+        for step in steps:
+            step(value, field)
+
+    return every
+
+
+def _type_step(test, wanted: str):
+    def check(value, field):
+        if not test(value):
+            raise SchemaViolation(field, f"expected {wanted}, found {_describe(value)}")
+
+    return check
+
+
+def _ref_step(ref: str, root: dict, memo: dict):
+    target: list = []  # resolved when first used, as _check resolves it
+
+    def check(value, field):
+        if not target:
+            node, node_root = _resolve(ref, root)
+            target.append(_compile(node, node_root, memo))
+        target[0](value, field)
+
+    return check
+
+
+def _const_step(const):
+    def check(value, field):
+        if value != const:
+            raise SchemaViolation(field, f"must be {_describe(const)}, not {_describe(value)}")
+
+    return check
+
+
+def _enum_step(choices):
+    def check(value, field):
+        if value not in choices:
+            listed = ", ".join(_describe(choice) for choice in choices)
+            raise SchemaViolation(field, f"{_describe(value)} is not one of {listed}")
+
+    return check
+
+
+def _bounds_step(schema: dict):
+    is_number = _TYPES["number"]
+    low, high = schema.get("minimum"), schema.get("maximum")
+    above = schema.get("exclusiveMinimum")
+    has_low, has_high = "minimum" in schema, "maximum" in schema
+    has_above = "exclusiveMinimum" in schema
+
+    def check(value, field):
+        if is_number(value):
+            if has_low and value < low:
+                raise SchemaViolation(field, f"{value} is below the minimum {low}")
+            if has_high and value > high:
+                raise SchemaViolation(field, f"{value} is above the maximum {high}")
+            if has_above and value <= above:
+                raise SchemaViolation(field, f"{value} must be above {above}")
+
+    return check
+
+
+def _length_step(schema: dict, typed):
+    shortest = schema.get("minLength", 0)
+    has_longest = "maxLength" in schema
+    longest = schema.get("maxLength")
+
+    def check(value, field):
+        if not isinstance(value, str):
+            if typed is not None:
+                raise SchemaViolation(field, f"expected {typed}, found {_describe(value)}")
+            return
+        if len(value) < shortest:
+            raise SchemaViolation(field, "must not be empty")
+        if has_longest and len(value) > longest:
+            raise SchemaViolation(field, f"is longer than {longest} characters")
+
+    return check
+
+
+def _object_step(schema: dict, root: dict, memo: dict, typed):
+    required = schema.get("required", ())
+    key_schema = schema.get("propertyNames")
+    key_check = _compile(key_schema, root, memo) if key_schema is not None else None
+    properties = schema.get("properties", {})
+    checks = {name: _compile(node, root, memo) for name, node in properties.items()}
+    extra = schema.get("additionalProperties", True)
+    extra_check = _compile(extra, root, memo) if isinstance(extra, dict) else None
+    closed = extra is False
+    known = ", ".join(sorted(properties))
+
+    def check(value, field):
+        if not isinstance(value, dict):
+            if typed is not None:
+                raise SchemaViolation(field, f"expected {typed}, found {_describe(value)}")
+            return
+        for name in required:
+            if name not in value:
+                raise SchemaViolation(_join(field, name), "is required but missing")
+        if key_check is not None:
+            where = _join(field, "(a key)")
+            for name in value:
+                key_check(name, where)
+        for name, item in value.items():
+            if name in checks:
+                checks[name](item, _join(field, name))
+            elif closed:
+                raise SchemaViolation(_join(field, name), f"unknown field (known: {known})")
+            elif extra_check is not None:
+                extra_check(item, _join(field, name))
+
+    return check
+
+
+def _array_step(schema: dict, root: dict, memo: dict, typed):
+    shortest = schema.get("minItems", 0)
+    has_longest = "maxItems" in schema
+    longest = schema.get("maxItems")
+    prefix = [_compile(node, root, memo) for node in schema.get("prefixItems", [])]
+    rest = schema.get("items")
+    closed = "items" in schema and rest is False
+    rest_check = _compile(rest, root, memo) if "items" in schema and rest is not False else None
+
+    def check(value, field):
+        if not isinstance(value, list):
+            if typed is not None:
+                raise SchemaViolation(field, f"expected {typed}, found {_describe(value)}")
+            return
+        if len(value) < shortest:
+            raise SchemaViolation(field, f"needs at least {schema['minItems']} items")
+        if has_longest and len(value) > longest:
+            raise SchemaViolation(field, f"takes at most {longest} items")
+        for index, (item_check, item) in enumerate(zip(prefix, value)):
+            item_check(item, f"{field}[{index}]")
+        if len(value) > len(prefix):
+            if closed:
+                raise SchemaViolation(field, f"takes at most {len(prefix)} items")
+            if rest_check is not None:
+                for index in range(len(prefix), len(value)):
+                    rest_check(value[index], f"{field}[{index}]")
+
+    return check
+
+
+def _choice_step(keyword: str, schema: dict, root: dict, memo: dict):
+    options = []
+    for option in schema[keyword]:
+        expected = option.get("type")  # what _may_match reads of the option
+        names = expected if isinstance(expected, list) else [expected]
+        test = _type_test(names) if expected is not None else _anything
+        options.append((test, _compile(option, root, memo)))
+    hint = schema.get("description", "none of the allowed forms matches")
+
+    def judged(value, field):
+        _choose(value, field, keyword, options, hint)
+
+    if keyword == "oneOf":
+        return judged
+
+    def any_of(value, field):
+        # The first form of the value's type usually matches; the failures are only
+        # collected (all of them, again, as _check does) when it does not.
+        for test, option_check in options:
+            if test(value):
                 try:
-                    _check(value, option, root, field)
-                except SchemaViolation as violation:
-                    failures.append(violation)
-                    continue
-                matched += 1
-                if keyword == "anyOf":
-                    break  # one form is enough
-            if matched == 0:
-                # The deepest failure usually names the real mistake.
-                deepest = max(failures, key=lambda v: len(v.field))
-                if deepest.field != field:
-                    raise deepest
-                hint = schema.get("description", "none of the allowed forms matches")
-                raise SchemaViolation(field, f"{_describe(value)}: {hint}")
-            if keyword == "oneOf" and matched > 1:
-                raise SchemaViolation(field, "matches more than one of the allowed forms")
+                    option_check(value, field)
+                except SchemaViolation:
+                    break
+                return
+        judged(value, field)
+
+    return any_of
+
+
+def _anything(value) -> bool:
+    return True

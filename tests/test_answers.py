@@ -4,6 +4,7 @@ grader's own code is a test not graded (exit code 2), with every report written.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
@@ -29,17 +30,19 @@ def copied(document):
 
 
 class Canned(grading.Session):
-    """A session whose worker answers ``answer`` (no process is started)."""
+    """A session whose worker answers ``answer`` (no process is started): a copy of it,
+    unless ``copy`` is false (the caller then checks that grading left it as it was)."""
 
-    def __init__(self, answer, response=None):
+    def __init__(self, answer, response=None, copy=True):
         self.options = grading.Options(agent_dir=ROOT)
         self.current = None
         self.output = ""
         self.response = response if response is not None else {"ok": True, "result": answer}
+        self.copy = copy
 
     def run(self, test, payload):
         self.current = test
-        return self.accept(test, copied(self.response))
+        return self.accept(test, copied(self.response) if self.copy else self.response)
 
 
 @functools.lru_cache(maxsize=1)
@@ -67,8 +70,8 @@ def reference_answers():
         runner.close()
 
 
-def judged(test, answer=None, response=None) -> Outcome:
-    outcome = grading.judge(test, Canned(answer, response))
+def judged(test, answer=None, response=None, copy=True) -> Outcome:
+    outcome = grading.judge(test, Canned(answer, response, copy))
     assert outcome.graded, f"{test.kind}: the grader failed on an answer: {outcome.message}"
     return outcome
 
@@ -104,6 +107,29 @@ def at(document, path):
     return document
 
 
+@contextlib.contextmanager
+def replaced(document, path, value):
+    """``document`` with the item at ``path`` (not the top) replaced by ``value``, put back
+    afterwards (a copy of a large answer costs more than judging it)."""
+    parent = at(document, path[:-1])
+    kept = parent[path[-1]]
+    parent[path[-1]] = value
+    try:
+        yield document
+    finally:
+        parent[path[-1]] = kept
+
+
+@contextlib.contextmanager
+def without(items: list, position: int):
+    """``items`` without its item at ``position`` (0 or -1), put back afterwards."""
+    kept = items.pop(position)
+    try:
+        yield
+    finally:
+        items.insert(position if position >= 0 else len(items), kept)
+
+
 def test_the_reference_answers_pass(reference_answers):
     for kind, (test, answer) in reference_answers.items():
         assert judged(test, answer).passed, kind
@@ -115,18 +141,19 @@ def test_an_answer_without_an_expected_item_fails_naming_it(reference_answers):
     missing weight reads as 0, which may be right), and the grader never raises."""
     checked = 0
     for kind, (test, answer) in reference_answers.items():
+        before = pickle.dumps(answer)
         paths = list(list_paths(answer))
         for path in paths[:: max(1, len(paths) // 40)]:
             for position in (0, -1):
-                mutated = copied(answer)
-                items = at(mutated, path)
+                items = at(answer, path)
                 if not items:
                     continue
-                del items[position]
-                outcome = judged(test, mutated)
+                with without(items, position):
+                    outcome = judged(test, answer, copy=False)
                 if "weights" not in path:
                     assert not outcome.passed, (kind, path, position)
                     checked += 1
+        assert pickle.dumps(answer) == before, f"{kind}: grading or the test changed the answer"
     assert checked > 100
 
 
@@ -157,15 +184,16 @@ BAD_LEAVES = (None, "x", [], {}, float("nan"), float("inf"), True, 10**30, -1, [
 @pytest.mark.long
 def test_any_value_anywhere_in_an_answer_never_makes_the_grader_raise(reference_answers):
     for test, answer in reference_answers.values():
+        before = pickle.dumps(answer)
         leaves = list(leaf_paths(answer))
         for index, path in enumerate(leaves[:: max(1, len(leaves) // 25)]):
             for bad in BAD_LEAVES[index % 3 :: 3]:
-                mutated = copied(answer)
                 if path:
-                    at(mutated, path[:-1])[path[-1]] = bad
+                    with replaced(answer, path, bad):
+                        judged(test, answer, copy=False)
                 else:
-                    mutated = bad
-                judged(test, mutated)
+                    judged(test, bad)
+        assert pickle.dumps(answer) == before, f"{test.kind}: grading or the test changed it"
 
 
 def test_extra_items_never_make_the_grader_raise_nor_pass_a_wrong_answer(reference_answers):

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from autograder import schema
+from autograder import kinds, schema
 
 from .conftest import ROOT
 
@@ -107,6 +107,80 @@ def test_validator_agrees_with_jsonschema_on_mutated_documents(path, operation, 
     expected = library_valid(document, "value_iteration")
     assert schema.is_valid(document, "value_iteration") == expected
     assert schema.is_valid(document, "value_iteration", library=False) == expected
+    published = schema.load_schema("value_iteration")
+    compiled = schema._compiled_check("value_iteration", published)
+    assert said(compiled, document) == said(interpreter(published), document)
+
+
+def interpreter(root: dict):
+    """``schema._check`` of ``root``: the validator read as it walks (the definition)."""
+    return lambda value, field: schema._check(value, root, root, field)
+
+
+def said(check, document) -> str | None:
+    """What ``check(document, "")`` says of ``document``: the field and the message."""
+    try:
+        check(document, "")
+    except schema.SchemaViolation as violation:
+        return f"{violation.field!r}: {violation.message}"
+    return None
+
+
+def example(node: dict):
+    """A small document of the shape of the answer schema ``node`` (its first form where
+    there are several), with one item in each list that takes more."""
+    if "anyOf" in node:
+        return example(node["anyOf"][0])
+    kind = node.get("type")
+    if kind == "object":
+        return {key: example(item) for key, item in node.get("properties", {}).items()}
+    if kind == "array":
+        items = [example(item) for item in node.get("prefixItems", ())]
+        if isinstance(node.get("items"), dict):
+            items.append(example(node["items"]))
+        return items
+    return {"string": "north", "number": 0.5, "integer": 1, "null": None}.get(kind, 0.5)
+
+
+ODD = (None, True, -1, 2.0, 10**30, float("nan"), float("inf"), "", "x" * 201, [], [1, 2], {})
+ODD += ({"__type__": "Counter", "repr": "Counter()"}, {"__nonfinite__": "nan"}, {"repr": 1})
+
+
+def variations(document):
+    """``document`` with, at each place in turn: each of ODD; a list's item removed or one
+    more; an object's field removed or an unknown one."""
+    yield from ODD
+    if isinstance(document, list):
+        for index, item in enumerate(document):
+            yield document[:index] + document[index + 1 :]
+            for varied in variations(item):
+                yield [*document[:index], varied, *document[index + 1 :]]
+        yield [*document, *document[:1], "north"]
+    elif isinstance(document, dict):
+        yield {**document, "x": 1}
+        for key, item in document.items():
+            yield {k: v for k, v in document.items() if k != key}
+            for varied in variations(item):
+                yield {**document, key: varied}
+
+
+ANSWER_SCHEMAS = {}  # each kind's answer schema, once (several kinds share one)
+for _name in sorted(kinds.KINDS):
+    ANSWER_SCHEMAS.setdefault(schema.schema_key(kinds.get(_name).answer_schema()), _name)
+
+
+@pytest.mark.parametrize("kind", sorted(ANSWER_SCHEMAS.values()))
+def test_the_compiled_validator_says_what_the_interpreter_says(kind):
+    """Of every answer schema, the compiled validator refuses what ``_check`` refuses, with
+    the same field and message (a report names the field), however deep the fault."""
+    wanted = kinds.get(kind).answer_schema()
+    compiled = schema._compiled_check(schema.schema_key(wanted), wanted)
+    refused = 0
+    for document in variations(example(wanted)):
+        message = said(interpreter(wanted), document)
+        assert said(compiled, document) == message, document
+        refused += message is not None
+    assert said(compiled, example(wanted)) is None and refused > 10
 
 
 def test_a_small_documents_verdict_does_not_depend_on_an_earlier_grade(monkeypatch):
