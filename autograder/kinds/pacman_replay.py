@@ -200,17 +200,21 @@ MISTAKES = {
 }
 
 
-def simulate(data: dict, variant: str | None) -> list:
+def simulate(data: dict, variant: str | None, shared: dict | None = None) -> list:
     """The weights at every checkpoint of an approximate Q-learner with a known mistake
-    (or none, for ``variant`` None), computed with the trusted SimpleExtractor."""
+    (or none, for ``variant`` None), computed with the trusted SimpleExtractor.
+    ``shared``: a dict the simulations of one test share (its states, their features)."""
     from environments.classic.featureExtractors import SimpleExtractor
 
+    shared = {} if shared is None else shared
+    if "states" not in shared:
+        shared["states"], shared["features"] = decoded_states(data), {}
     extractor = SimpleExtractor()
-    states = decoded_states(data)
+    states = shared["states"]
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
     if variant == "no_discount":
         gamma = 1.0
-    memo: dict = {}
+    memo: dict = shared["features"]  # (state's index, action) -> its features
 
     def features(state_index, action):
         key = (state_index, action)
@@ -261,9 +265,9 @@ def mistake_hint(data: dict, outputs: list) -> str:
     if not all(isinstance(v, float) for table in actual for v in table.values()):
         return ""
     tolerance = compare.tolerance_of(data)
-    matches = []
+    matches, shared = [], {}
     for variant, hint in MISTAKES.items():
-        simulated = simulate(data, variant)
+        simulated = simulate(data, variant, shared)
         if all(
             compare.close(table.get(f, 0.0), w, tolerance)
             for table, expected in zip(actual, simulated)

@@ -179,10 +179,24 @@ READINGS = {
 }
 
 
-def simulate(data: dict, variant: str) -> dict:
+def replayed(data: dict, shared: dict | None) -> tuple:
+    """``(the test's MDP, its transitions decoded, a dict for features)``, made once for
+    the simulations that share the dict ``shared`` (the known mistakes of one test)."""
+    shared = {} if shared is None else shared
+    if "mdp" not in shared:
+        shared["mdp"] = _common.check_environment(data["environment"], "")
+        shared["transitions"] = [
+            (decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]
+        ]
+        shared["features"] = {}
+    return shared["mdp"], shared["transitions"], shared["features"]
+
+
+def simulate(data: dict, variant: str, shared: dict | None = None) -> dict:
     """``{after: Q-values}`` at each checkpoint of a Q-learner with a known mistake
-    (``variant``, a key of MISTAKES) or none (any other name)."""
-    mdp = _common.check_environment(data["environment"], "")
+    (``variant``, a key of MISTAKES) or none (any other name); ``shared``: see
+    :func:`replayed`."""
+    mdp, transitions, _ = replayed(data, shared)
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
     q: dict = {}
 
@@ -190,7 +204,6 @@ def simulate(data: dict, variant: str) -> dict:
         actions = mdp.getPossibleActions(state)
         return max((q.get((state, a), 0.0) for a in actions), default=0.0)
 
-    transitions = [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]]
     tables, done = {}, 0
     for after in sorted({checkpoint["after"] for checkpoint in data["checkpoints"]}):
         for state, action, next_state, reward in transitions[done:after]:
@@ -252,8 +265,10 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
     else:  # no simulation with an exploration function
         return READINGS["unchanged"] if unchanged else ""
 
+    shared: dict = {}
+
     def agrees(variant):
-        tables = simulation(data, variant)
+        tables = simulation(data, variant, shared)
         return all(
             compare.close(value, tables[after].get(key, 0.0), tolerance)
             for after, actual in readings
@@ -290,23 +305,28 @@ WEIGHT_MISTAKES = {
 }
 
 
-def simulate_weights(data: dict, variant: str) -> dict:
+def simulate_weights(data: dict, variant: str, shared: dict | None = None) -> dict:
     """``{after: weights}`` at each checkpoint of approximate Q-learning with a known
-    mistake (a key of WEIGHT_MISTAKES) or none, with the test's feature extractor."""
+    mistake (a key of WEIGHT_MISTAKES) or none, with the test's feature extractor;
+    ``shared``: see :func:`replayed` (the features of a state and action are kept there)."""
     from environments.classic import featureExtractors
 
-    mdp = _common.check_environment(data["environment"], "")
+    mdp, transitions, memo = replayed(data, shared)
     extractor = getattr(featureExtractors, data["agent"]["extractor"])()
     alpha, gamma = data["agent"]["alpha"], data["agent"]["discount"]
     if variant == "no_discount":
         gamma = 1.0
     weights: dict = {}
 
-    def q_value(state, action):
-        features = extractor.getFeatures(state, action)
-        return sum(weights.get(f, 0.0) * v for f, v in features.items())
+    def features_of(state, action):
+        key = (state, action)
+        if key not in memo:
+            memo[key] = extractor.getFeatures(state, action)
+        return memo[key]
 
-    transitions = [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in data["transitions"]]
+    def q_value(state, action):
+        return sum(weights.get(f, 0.0) * v for f, v in features_of(state, action).items())
+
     tables, done = {}, 0
     for after in sorted({checkpoint["after"] for checkpoint in data["checkpoints"]}):
         for state, action, next_state, reward in transitions[done:after]:
@@ -315,7 +335,7 @@ def simulate_weights(data: dict, variant: str) -> dict:
             )
             target = reward + (0.0 if variant == "no_future" else gamma * future)
             difference = target - q_value(state, action)
-            for feature, value in extractor.getFeatures(state, action).items():
+            for feature, value in features_of(state, action).items():
                 if variant == "moving_difference":
                     difference = target - q_value(state, action)
                 step = {"no_value": 1.0, "value_squared": value * value}.get(variant, value)
@@ -346,7 +366,8 @@ def mistakes_caught(data: dict) -> dict:
         ]
         for checkpoint in data["checkpoints"]
     }
-    right = simulation(data, "right")
+    shared: dict = {}
+    right = simulation(data, "right", shared)
 
     def caught(tables):
         return any(
@@ -355,7 +376,7 @@ def mistakes_caught(data: dict) -> dict:
             for key in keys
         )
 
-    return {name: caught(simulation(data, name)) for name in known}
+    return {name: caught(simulation(data, name, shared)) for name in known}
 
 
 def from_spec(spec: dict) -> dict:
