@@ -265,7 +265,8 @@ def mistake_hint(data: dict, outputs: list) -> str:
     if not all(isinstance(v, float) for table in actual for v in table.values()):
         return ""
     tolerance = compare.tolerance_of(data)
-    matches, shared = [], {}
+    matches: list = []
+    shared: dict = {}  # what the simulations share
     for variant, hint in MISTAKES.items():
         simulated = simulate(data, variant, shared)
         if all(
