@@ -19,9 +19,9 @@ def answers():
     seen = []
     original = schema.problem
 
-    def recording(document, answer_schema):
+    def recording(document, answer_schema, key=None):
         seen.append((document, answer_schema))
-        return original(document, answer_schema)
+        return original(document, answer_schema, key)
 
     grading.schema.problem = recording
     try:
@@ -33,6 +33,16 @@ def answers():
     finally:
         grading.schema.problem = original
     return seen
+
+
+def walked(document, root: dict) -> bool:
+    """Our validator's verdict read as it walks (``schema._check``, the definition that
+    the compiled one follows; design note 99)."""
+    try:
+        schema._check(document, root, root, "")
+    except schema.SchemaViolation:
+        return False
+    return True
 
 
 def best(function, repeat=3):
@@ -71,12 +81,17 @@ def main():
     }
     rows = [
         ("test files, ours", lambda: [schema.is_valid(d, n, library=False) for d, n in files]),
+        (
+            "test files, ours as it walks (schema._check)",
+            lambda: [walked(d, schema.load_schema(n)) for d, n in files],
+        ),
         ("test files, jsonschema-rs", lambda: [rs[n].is_valid(d) for d, n in files]),
         ("test files, jsonschema", lambda: [py[n].is_valid(d) for d, n in files]),
         (
             "answers, ours",
-            lambda: [schema._check(d, s, s, "") for d, s in pairs],
+            lambda: [schema._compiled_check(schema.schema_key(s), s)(d, "") for d, s in pairs],
         ),
+        ("answers, ours as it walks (schema._check)", lambda: [walked(d, s) for d, s in pairs]),
         (
             "answers, jsonschema-rs (compiled each time)",
             lambda: [jsonschema_rs.validator_for(s).is_valid(d) for d, s in pairs],
