@@ -562,7 +562,7 @@ def lanes_for(questions, workers: int) -> int:
     question, and one for a grade of fewer than :data:`LANES_MIN_TESTS` tests."""
     if workers <= 1 or sum(len(question.tests) for question in questions) < LANES_MIN_TESTS:
         return 1
-    return max(1, min(workers, len(questions)))
+    return min(workers, len(questions))
 
 
 def _grade_in_lanes(questions, sessions, on_question, observer) -> list[QuestionResult]:
@@ -633,7 +633,7 @@ class InOrder:
         self.order = [question.id for question in questions]
         self.question_of = {id(test): q.id for q in questions for test in q.tests}
         self.head = 0  # the index in ``order`` of the question told as it runs
-        self.waiting: dict[str, list] = {question_id: [] for question_id in self.order}
+        self.waiting: dict[str, list] = {}  # a later question's events, as they came
         self.ended: set[str] = set()
         self.lock = threading.RLock()
         if getattr(observer, "progress", None) is None:

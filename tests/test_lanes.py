@@ -116,5 +116,6 @@ def test_small_grades_and_one_worker_use_one_lane():
     many = [Named(f"q{n}", [object()] * 6) for n in range(3)]
     assert grading.lanes_for(many, 2) == 2
     assert grading.lanes_for(many, 1) == 1
-    assert grading.lanes_for(many[:1], 2) == 1  # one question
+    assert grading.lanes_for([Named("q1", [object()] * 12)], 2) == 1  # one question
+    assert grading.lanes_for(many, 8) == 3  # at most one lane per question
     assert grading.lanes_for([Named("q1", [object()] * 5), Named("q2", [object()])], 2) == 1
