@@ -366,13 +366,17 @@ def _about(args) -> int:
 
 def _self_test(pytest_args: list[str]) -> int:
     """The suite, on every core (pytest-xdist) unless the arguments choose (``-n 0``,
-    ``-p no:xdist``) or xdist is not installed."""
+    ``-p no:xdist``) or xdist is not installed: one process more than this process may
+    use cores, since a sixth of the suite's time is spent waiting (agent code that sleeps,
+    wall-clock guards, pip writing files, the browser), which the extra one fills."""
     import importlib.util
     import subprocess
 
     chosen = any(a == "no:xdist" or a.startswith(("-n", "--numprocesses")) for a in pytest_args)
     if not chosen and importlib.util.find_spec("xdist") is not None:
-        pytest_args = ["-n", "auto", "--dist", "worksteal", *pytest_args]
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+        processes = str((cores or os.cpu_count() or 1) + 1)
+        pytest_args = ["-n", processes, "--dist", "worksteal", *pytest_args]
     command = [sys.executable, "-m", "pytest", os.path.join(ROOT, "tests"), *pytest_args]
     return subprocess.run(command, cwd=ROOT, check=False).returncode
 

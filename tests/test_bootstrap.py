@@ -218,8 +218,9 @@ def test_the_dev_extra_is_what_set_up_checks():
 
 
 def test_the_self_test_runs_on_every_core_unless_told(monkeypatch):
-    """``--self-test`` passes ``-n auto`` to pytest (pytest-xdist, in the dev extra); the
-    arguments after it may choose otherwise, and without xdist it runs in one process."""
+    """``--self-test`` passes ``-n`` one more than the cores it may use to pytest
+    (pytest-xdist, in the dev extra); the arguments after it may choose otherwise, and
+    without xdist it runs in one process."""
     import importlib.util
 
     from autograder import cli
@@ -235,7 +236,12 @@ def test_the_self_test_runs_on_every_core_unless_told(monkeypatch):
     for args in ([], ["-x", "tests/test_layout.py"], ["-n", "0"], ["-n4"], ["-p", "no:xdist"]):
         assert cli._self_test(args) == 0
     tests = os.path.join(ROOT, "tests")
-    default = [sys.executable, "-m", "pytest", tests, "-n", "auto", "--dist", "worksteal"]
+    processes = str(
+        len(os.sched_getaffinity(0)) + 1
+        if hasattr(os, "sched_getaffinity")
+        else (os.cpu_count() or 1) + 1
+    )
+    default = [sys.executable, "-m", "pytest", tests, "-n", processes, "--dist", "worksteal"]
     assert commands[:2] == [default, [*default, "-x", "tests/test_layout.py"]]
     assert [c[4:] for c in commands[2:]] == [["-n", "0"], ["-n4"], ["-p", "no:xdist"]]
     real = importlib.util.find_spec

@@ -104,7 +104,7 @@ def test_total_timeout_grades_what_it_can(tmp_path):
         tmp_path, "qlearningAgents.py", lambda s: s.replace(update, update + LOOP, 1)
     )
     result = run_cli(
-        "--student-dir", folder, "-q", "q1,q6", "--timeout", "30", "--total-timeout", "10",
+        "--student-dir", folder, "-q", "q1,q6", "--timeout", "30", "--total-timeout", "6",
         "--json", "-",
     )  # fmt: skip
     assert result.returncode == 1, result.stderr
@@ -112,7 +112,7 @@ def test_total_timeout_grades_what_it_can(tmp_path):
     by_id = {q["id"]: q for q in report["questions"]}
     assert by_id["q1"]["score"] == by_id["q1"]["max_score"]  # graded before the loop
     messages = [t["message"] for t in by_id["q6"]["tests"]]
-    assert all("total time limit of 10 s" in m for m in messages[1:]), messages
+    assert all("total time limit of 6 s" in m for m in messages[1:]), messages
 
 
 def test_a_budget_that_is_not_reached_changes_nothing(tmp_path):
@@ -311,14 +311,13 @@ def test_the_package_grades_within_the_courses_timeout(package):
 @posix_only
 def test_an_endless_loop_on_gradescope_still_gets_its_results(package, tmp_path):
     folder = loop_in_value_iteration(tmp_path)
-    # A budget of 10 s: q1's tests, which call the loop, take 7 s of it (a limit of 2 s,
-    # then five short ones of 1 s), the other questions and their hidden tests more than
-    # the rest.
-    results, elapsed = run_package(package, tmp_path, folder, budget="10")
-    assert elapsed < 10 + 10 / 40 + 2 + 5  # the budget, and the kill that never came
+    # A budget of 6 s: q1's tests, which call the loop, would take 7 s (a limit of 2 s,
+    # then five short ones of 1 s), and the other questions and their hidden tests more.
+    results, elapsed = run_package(package, tmp_path, folder, budget="6")
+    assert elapsed < 6 + 6 / 40 + 2 + 5  # the budget, and the kill that never came
     outputs = [t["output"] for t in results["tests"]]
-    assert any("the total time limit of 10 s was reached" in o for o in outputs), outputs
-    assert "the total time limit of 10 s was reached" in results["output"]
+    assert any("the total time limit of 6 s was reached" in o for o in outputs), outputs
+    assert "the total time limit of 6 s was reached" in results["output"]
 
 
 @posix_only

@@ -96,9 +96,13 @@ def test_a_recording_from_another_physics_engine_is_kept_and_explained(cli, tmp_
 
 @pytest.mark.long
 def test_verify_passes_on_the_stored_test_cases(cli):
-    result = cli("verify", module="autograder", timeout=600)  # runs the write-ups' commands
+    """verify of one question, its write-up's commands run. Every question is verified
+    by .ci/run's last step (20 s of CPU time here, where this takes 4), and every stored
+    file is made again from the reference by the byte-for-byte test above."""
+    result = cli("verify", "q6", module="autograder", timeout=600)
     assert result.returncode == 0, result.stderr
-    assert "verified" in result.stdout
+    assert "verified 6 test files in 1 questions against the reference" in result.stdout
+    assert "checked the 1 write-ups; the 4 commands they show run" in result.stdout
     assert "q6: its tests tell 11 of the 11 known mistakes its hints name" in result.stdout
 
 
