@@ -252,6 +252,44 @@ def test_a_bounded_fork_bomb_is_cleaned_up(tmp_path):
     assert not left.stdout.strip(), "forked processes survive the test"
 
 
+@posix_only
+def test_agent_code_starts_at_most_the_allowance_of_processes_as_root_or_not(tmp_path):
+    """As root the worker runs as a user of its own, limited to 64 processes; as anyone
+    else it runs as that user, every process of whom counts against the same kernel
+    limit: there the limit is that user's count at the worker's start and 64 more, so a
+    fork bomb cannot take the user's whole allowance (a suite run by an ordinary user
+    once failed 30 tests beside a fork bomb: no test of that user could start a
+    process)."""
+    from autograder.sandbox.limits import PROCESSES
+
+    nap = f"118.{os.getpid():08d}"  # names this run's children alone
+    code = (
+        "        import os\n"
+        "        started = 0\n"
+        "        for _ in range(3 * PROCESSES):\n"
+        "            try:\n"
+        "                if os.fork() == 0:\n"
+        f"                    os.execvp('sleep', ['sleep', '{nap}'])\n"
+        "            except OSError:\n"
+        "                break\n"
+        "            started += 1\n"
+        "        raise RuntimeError(f'started {started} processes')\n"
+    ).replace("PROCESSES", str(PROCESSES))
+    folder = attack(tmp_path, insert_after(RUN, code))
+    test = os.path.join(ROOT, "test_cases", "q1", "01-tiny-column.json")
+    result = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "autograder.py"), "--student-dir", folder,
+         "-t", test, "--json", "-", "--no-pictures"],
+        capture_output=True, text=True, timeout=120, cwd=tmp_path,
+    )  # fmt: skip
+    (message,) = [t["message"] for q in json.loads(result.stdout)["questions"] for t in q["tests"]]
+    started = int(message.split("started ")[1].split(" processes")[0])
+    assert 0 < started <= PROCESSES, message
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-f", nap], capture_output=True, text=True)
+    assert not left.stdout.strip(), "forked processes survive the test"
+
+
 def test_allocating_memory_until_stopped_hits_the_memory_limit(tmp_path):
     code = (
         "        hoard = []\n        while True:\n            hoard.append(bytearray(50_000_000))\n"

@@ -190,7 +190,59 @@ def _apply_limits(settings: dict, resource) -> list[str]:
             count = int(settings["processes"])
             resource.setrlimit(resource.RLIMIT_NPROC, (count, count))
             enforced.append(isolation.PROCESS_COUNT)
+    elif resource is not None and hasattr(resource, "RLIMIT_NPROC") and os.geteuid() != 0:
+        if _limit_own_users_processes(resource, int(settings["processes"])):
+            enforced.append(isolation.PROCESS_COUNT)
     return enforced
+
+
+def _limit_own_users_processes(resource, allowance: int) -> bool:
+    """Not root, so agent code runs as the grader's own user, and the kernel counts every
+    thread of that user, the grader's, its shell's, other grades', against RLIMIT_NPROC:
+    the limit is the count now plus ``allowance``, so that a fork bomb adds at most that
+    many, instead of filling the user's whole allowance (tens of thousands) until nothing
+    of that user, on the whole machine, can start a process. Linux (/proc) only."""
+    count = _threads_of_this_user()
+    if count is None:
+        return False
+    _, hard = resource.getrlimit(resource.RLIMIT_NPROC)
+    limit = count + allowance
+    if hard != resource.RLIM_INFINITY:
+        limit = min(limit, hard)
+    try:
+        resource.setrlimit(resource.RLIMIT_NPROC, (limit, limit))
+    except (ValueError, OSError):
+        return False
+    return True
+
+
+def _threads_of_this_user() -> int | None:
+    """Linux: the threads of this process's user (what RLIMIT_NPROC counts), from /proc;
+    None elsewhere."""
+    if not sys.platform.startswith("linux"):
+        return None
+    uid = os.getuid()
+    try:
+        names = os.listdir("/proc")
+    except OSError:
+        return None
+    count = 0
+    for name in names:
+        if not name.isdigit():
+            continue
+        try:
+            if os.stat(f"/proc/{name}").st_uid != uid:
+                continue
+            fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
+            try:
+                data = os.read(fd, 4096)
+            finally:
+                os.close(fd)
+            # after "pid (name) ": state, ppid, ... num_threads is the 18th field
+            count += int(data[data.rindex(b")") + 2 :].split(None, 18)[17])
+        except (OSError, ValueError, IndexError):
+            continue  # it ended while we looked
+    return count
 
 
 def _give_up_root(user) -> None:
