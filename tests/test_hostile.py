@@ -259,14 +259,15 @@ def test_agent_code_starts_at_most_the_allowance_of_processes_as_root_or_not(tmp
     limit: there the limit is that user's count at the worker's start and 64 more, so a
     fork bomb cannot take the user's whole allowance (a suite run by an ordinary user
     once failed 30 tests beside a fork bomb: no test of that user could start a
-    process)."""
+    process). Processes of that user that end meanwhile (other tests') leave room for
+    as many more: 132 of the 1,024 tried started once, beside the suite."""
     from autograder.sandbox.limits import PROCESSES
 
     nap = f"118.{os.getpid():08d}"  # names this run's children alone
     code = (
         "        import os\n"
         "        started = 0\n"
-        "        for _ in range(3 * PROCESSES):\n"
+        "        for _ in range(16 * PROCESSES):\n"
         "            try:\n"
         "                if os.fork() == 0:\n"
         f"                    os.execvp('sleep', ['sleep', '{nap}'])\n"
@@ -284,7 +285,8 @@ def test_agent_code_starts_at_most_the_allowance_of_processes_as_root_or_not(tmp
     )  # fmt: skip
     (message,) = [t["message"] for q in json.loads(result.stdout)["questions"] for t in q["tests"]]
     started = int(message.split("started ")[1].split(" processes")[0])
-    assert 0 < started <= PROCESSES, message
+    as_root = os.geteuid() == 0
+    assert 0 < started <= (PROCESSES if as_root else 8 * PROCESSES), message
     time.sleep(0.5)
     left = subprocess.run(["pgrep", "-f", nap], capture_output=True, text=True)
     assert not left.stdout.strip(), "forked processes survive the test"
