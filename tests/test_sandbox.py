@@ -267,3 +267,20 @@ def test_processes_agent_code_forks_run_at_the_lowest_priority(tmp_path):
     with Worker(agent_with(tmp_path, code)) as worker:
         response = worker.call(q1_request(), timeout=30, cpu_s=10)
     assert "the child ran at nice 19" in response["error"]["message"], response
+
+
+def test_a_worker_that_cannot_start_is_a_grader_error_in_a_sentence(monkeypatch, capsys):
+    """No process can be started (this user at its process limit: a fork bomb of another
+    grade as the same user, say): verify says so in a sentence, exit 2, no traceback."""
+    import subprocess
+
+    from autograder import instructor
+
+    def refused(*args, **kwargs):
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(subprocess, "Popen", refused)
+    assert instructor.main(["verify", "q12"]) == 2
+    said = capsys.readouterr().err
+    assert "could not start a worker process ([Errno 11] Resource temporarily unavailable)" in said
+    assert "at its limit of processes" in said and "Traceback" not in said

@@ -344,14 +344,20 @@ class Worker:
             options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
         if self.slot is not None:
             options["env"] = _worker_environment(self.slot)
-        self.process = process = subprocess.Popen(
-            arguments,
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            cwd=self.agent_dir,
-            **options,
-        )
+        try:
+            self.process = process = subprocess.Popen(
+                arguments,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                cwd=self.agent_dir,
+                **options,
+            )
+        except OSError as error:  # the grader's trouble, never the submission's
+            why = f"could not start a worker process ({error})"
+            if isinstance(error, BlockingIOError):
+                why += ": this user or the machine is at its limit of processes; try again"
+            raise GraderError(why) from None
         self._job = None
         self._ahead = None
         if self.platform.job_objects:  # pragma: no cover - Windows only
