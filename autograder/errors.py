@@ -24,6 +24,12 @@ class GraderError(Exception):
         return f"{prefix}: {self.reason}" if prefix else self.reason
 
 
+class WorkerStartError(GraderError):
+    """No worker process could be started (the machine's or the user's process limit,
+    say): the grader's trouble, never the submission's, and never a reason to leave a
+    hidden test out as one that does not suit its kind."""
+
+
 class StudentError(Exception):
     """A problem with agent code that a kind's ``work`` function finds in the worker (a
     missing class, a wrong action), as opposed to an exception agent code raised.

@@ -18,7 +18,7 @@ import random
 
 from autograder import kinds
 from autograder.discovery import Question, TestCase
-from autograder.errors import GraderError
+from autograder.errors import GraderError, WorkerStartError
 
 GRID_KINDS = ("value_iteration", "async_value_iteration", "prioritized_sweeping")
 REPLAY_KINDS = ("q_learning_replay", "approximate_q_replay", "epsilon_greedy")
@@ -147,6 +147,8 @@ def hidden_tests(
                     try:
                         data = kind.generate(data, runner(test.kind))
                         kind.check(data, "hidden test")
+                    except WorkerStartError:
+                        raise  # the grader's trouble: every report says so
                     except (ValueError, GraderError):
                         continue  # this draw does not suit the kind: draw again
                     made.append(

@@ -252,15 +252,17 @@ def test_a_bounded_fork_bomb_is_cleaned_up(tmp_path):
     assert not left.stdout.strip(), "forked processes survive the test"
 
 
-@posix_only
+@pytest.mark.skipif(
+    not (sys.platform.startswith("linux") or (hasattr(os, "geteuid") and os.geteuid() == 0)),
+    reason="an unprivileged grader limits its processes on Linux only (/proc)",
+)
 def test_agent_code_starts_at_most_the_allowance_of_processes_as_root_or_not(tmp_path):
     """As root the worker runs as a user of its own, limited to 64 processes; as anyone
     else it runs as that user, every process of whom counts against the same kernel
-    limit: there the limit is that user's count at the worker's start and 64 more, so a
-    fork bomb cannot take the user's whole allowance (a suite run by an ordinary user
-    once failed 30 tests beside a fork bomb: no test of that user could start a
-    process). Processes of that user that end meanwhile (other tests') leave room for
-    as many more: 132 of the 1,024 tried started once, beside the suite."""
+    limit: there the limit is twice that user's count at the worker's start (64 more at
+    least), so a fork bomb cannot take the user's whole allowance (a suite run by an
+    ordinary user once failed 30 tests beside a fork bomb: no test of that user could
+    start a process): fewer than the 1,024 tried start (all did before)."""
     from autograder.sandbox.limits import PROCESSES
 
     nap = f"118.{os.getpid():08d}"  # names this run's children alone
@@ -286,7 +288,7 @@ def test_agent_code_starts_at_most_the_allowance_of_processes_as_root_or_not(tmp
     (message,) = [t["message"] for q in json.loads(result.stdout)["questions"] for t in q["tests"]]
     started = int(message.split("started ")[1].split(" processes")[0])
     as_root = os.geteuid() == 0
-    assert 0 < started <= (PROCESSES if as_root else 8 * PROCESSES), message
+    assert 0 < started <= PROCESSES if as_root else 0 < started < 16 * PROCESSES, message
     time.sleep(0.5)
     left = subprocess.run(["pgrep", "-f", nap], capture_output=True, text=True)
     assert not left.stdout.strip(), "forked processes survive the test"

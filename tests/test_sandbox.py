@@ -284,3 +284,35 @@ def test_a_worker_that_cannot_start_is_a_grader_error_in_a_sentence(monkeypatch,
     said = capsys.readouterr().err
     assert "could not start a worker process ([Errno 11] Resource temporarily unavailable)" in said
     assert "at its limit of processes" in said and "Traceback" not in said
+
+
+def test_an_unprivileged_workers_process_limit_is_twice_its_users_count(monkeypatch):
+    """At least 64 more than the user's threads, twice them when more, and never above
+    the user's own soft or hard limit; no limit where the count is unknown."""
+    from autograder.sandbox import child
+
+    class Resource:
+        RLIMIT_NPROC, RLIM_INFINITY = 6, -1
+
+        def __init__(self, soft, hard):
+            self.limits, self.set = (soft, hard), None
+
+        def getrlimit(self, which):
+            return self.limits
+
+        def setrlimit(self, which, limits):
+            self.set = limits
+
+    for count, soft, hard, wanted in (
+        (10, -1, -1, 74),
+        (300, -1, -1, 600),
+        (300, 450, -1, 450),
+        (300, -1, 400, 400),
+    ):
+        monkeypatch.setattr(child, "_threads_of_this_user", lambda count=count: count)
+        fake = Resource(soft, hard)
+        assert child._limit_own_users_processes(fake, 64)
+        assert fake.set == (wanted, wanted)
+    monkeypatch.setattr(child, "_threads_of_this_user", lambda: None)
+    fake = Resource(-1, -1)
+    assert not child._limit_own_users_processes(fake, 64) and fake.set is None

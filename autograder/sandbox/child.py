@@ -199,16 +199,20 @@ def _apply_limits(settings: dict, resource) -> list[str]:
 def _limit_own_users_processes(resource, allowance: int) -> bool:
     """Not root, so agent code runs as the grader's own user, and the kernel counts every
     thread of that user, the grader's, its shell's, other grades', against RLIMIT_NPROC:
-    the limit is the count now plus ``allowance``, so that a fork bomb adds at most that
-    many, instead of filling the user's whole allowance (tens of thousands) until nothing
-    of that user, on the whole machine, can start a process. Linux (/proc) only."""
+    the limit is the count now and as many more again (``allowance`` more at least),
+    so that a fork bomb cannot fill the user's whole allowance (tens of thousands) until
+    nothing of that user, on the whole machine, can start a process, while what else
+    that user starts during the grade still has room. Linux (/proc) only, and not in a
+    PID namespace of its own (a container), where the user's other processes are out
+    of sight."""
     count = _threads_of_this_user()
     if count is None:
         return False
-    _, hard = resource.getrlimit(resource.RLIMIT_NPROC)
-    limit = count + allowance
-    if hard != resource.RLIM_INFINITY:
-        limit = min(limit, hard)
+    soft, hard = resource.getrlimit(resource.RLIMIT_NPROC)
+    limit = count + max(allowance, count)
+    for bound in (soft, hard):
+        if bound != resource.RLIM_INFINITY:
+            limit = min(limit, bound)
     try:
         resource.setrlimit(resource.RLIMIT_NPROC, (limit, limit))
     except (ValueError, OSError):
@@ -221,11 +225,15 @@ def _threads_of_this_user() -> int | None:
     None elsewhere."""
     if not sys.platform.startswith("linux"):
         return None
-    uid = os.getuid()
     try:
+        with open("/proc/self/status", encoding="ascii", errors="replace") as status:
+            nested = any(line.startswith("NSpid:") and len(line.split()) > 2 for line in status)
         names = os.listdir("/proc")
     except OSError:
         return None
+    if nested:  # a PID namespace of its own: the user's processes outside it are unseen
+        return None
+    uid = os.getuid()
     count = 0
     for name in names:
         if not name.isdigit():

@@ -21,7 +21,7 @@ import tempfile
 import threading
 import time
 
-from autograder.errors import GraderError
+from autograder.errors import GraderError, WorkerStartError
 from autograder.paths import REFERENCE_DIR, ROOT, TEST_DIR, shown
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import Limits
@@ -253,14 +253,22 @@ def _prune_shared(folder: str, keep: str) -> None:
                 shutil.rmtree(path, ignore_errors=True)
 
 
+# numpy's linear algebra starts a thread per core when numpy is imported, which a worker
+# does after its process limit is set (64 for a user of its own, design note 101 for the
+# grader's own user): one thread, whatever the machine.
+SINGLE_THREADED = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def _worker_environment(slot: Slot) -> dict:
     """What a worker of another user inherits: a path, a locale, and a home and a
-    temporary folder in its slot (none of the grader's variables)."""
+    temporary folder in its slot (none of the grader's variables), and one thread for
+    numpy's linear algebra."""
     environment = {"PATH": os.environ.get("PATH", os.defpath), "HOME": slot.tmp}
     environment["TMPDIR"] = slot.tmp
     for name in ("LANG", "LC_ALL", "LC_CTYPE"):
         if name in os.environ:
             environment[name] = os.environ[name]
+    environment.update(SINGLE_THREADED)
     return environment
 
 
@@ -344,6 +352,8 @@ class Worker:
             options["creationflags"] = subprocess.CREATE_NEW_PROCESS_GROUP
         if self.slot is not None:
             options["env"] = _worker_environment(self.slot)
+        else:
+            options["env"] = {**os.environ, **SINGLE_THREADED}
         try:
             self.process = process = subprocess.Popen(
                 arguments,
@@ -357,7 +367,7 @@ class Worker:
             why = f"could not start a worker process ({error})"
             if isinstance(error, BlockingIOError):
                 why += ": this user or the machine is at its limit of processes; try again"
-            raise GraderError(why) from None
+            raise WorkerStartError(why) from None
         self._job = None
         self._ahead = None
         if self.platform.job_objects:  # pragma: no cover - Windows only

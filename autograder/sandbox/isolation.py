@@ -1,13 +1,14 @@
 """What the operating system lets the grader enforce on a worker, platform by platform.
 
 POSIX (Linux, macOS): the worker sets resource limits on itself (address space, CPU
-time, file size and, as another user, processes), runs in a session of its own that is
-killed as one group, and as root becomes an unprivileged user. Windows has none of
-these: there a job object holds the worker and everything it starts, kills them
-together, and caps memory and processes. Where the address space cannot be limited
-(macOS ignores it, and a Windows job may be refused) the grader watches the worker's
-resident memory from outside. The worker says at start-up which limits it set, so the
-note a report carries says what was enforced, not what was hoped for.
+time, file size and processes: as another user, or on Linux relative to its own
+user's), runs in a session of its own that is killed as one group, and as root
+becomes an unprivileged user. Windows has none of these: there a job object holds the
+worker and everything it starts, kills them together, and caps memory and processes.
+Where the address space cannot be limited (macOS ignores it, and a Windows job may be
+refused) the grader watches the worker's resident memory from outside. The worker says
+at start-up which limits it set, so the note a report carries says what was enforced,
+not what was hoped for.
 
 ``RLGRADE_PORTABLE_WORKER=1`` makes a POSIX grader use only what Windows offers without
 a job object: no resource limits, no process group, no other user, the memory watchdog.

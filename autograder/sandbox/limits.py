@@ -7,7 +7,7 @@ MEMORY_MB = 3072  # address space of the worker
 MIN_MEMORY_MB = 256  # Python with numpy and pymunk maps about 150 MB before agent code runs
 FILE_MB = 64  # the largest file agent code may write
 OUTPUT_CHARS = 8000  # characters of an agent's printed output kept per test
-PROCESSES = 64  # processes of the worker's user (enforced only for an unprivileged user)
+PROCESSES = 64  # processes of a root grader's worker user; design note 101 otherwise
 WORKER_USER = "nobody"  # whom the worker runs as when the grader runs as root
 
 
