@@ -375,7 +375,9 @@ def _self_test(pytest_args: list[str]) -> int:
     chosen = any(a == "no:xdist" or a.startswith(("-n", "--numprocesses")) for a in pytest_args)
     if not chosen and importlib.util.find_spec("xdist") is not None:
         cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
-        processes = str((cores or os.cpu_count() or 1) + 1)
+        processes = os.environ.get("PYTEST_XDIST_AUTO_NUM_WORKERS") or str(
+            (cores or os.cpu_count() or 1) + 1
+        )  # xdist's own variable for -n auto still chooses
         pytest_args = ["-n", processes, "--dist", "worksteal", *pytest_args]
     command = [sys.executable, "-m", "pytest", os.path.join(ROOT, "tests"), *pytest_args]
     return subprocess.run(command, cwd=ROOT, check=False).returncode

@@ -232,18 +232,18 @@ def test_the_self_test_runs_on_every_core_unless_told(monkeypatch):
         return subprocess.CompletedProcess(command, 0)
 
     monkeypatch.setattr(subprocess, "run", run)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2}, raising=False)
+    monkeypatch.delenv("PYTEST_XDIST_AUTO_NUM_WORKERS", raising=False)
     assert "xdist" in bootstrap.DEV
     for args in ([], ["-x", "tests/test_layout.py"], ["-n", "0"], ["-n4"], ["-p", "no:xdist"]):
         assert cli._self_test(args) == 0
     tests = os.path.join(ROOT, "tests")
-    processes = str(
-        len(os.sched_getaffinity(0)) + 1
-        if hasattr(os, "sched_getaffinity")
-        else (os.cpu_count() or 1) + 1
-    )
-    default = [sys.executable, "-m", "pytest", tests, "-n", processes, "--dist", "worksteal"]
+    default = [sys.executable, "-m", "pytest", tests, "-n", "4", "--dist", "worksteal"]
     assert commands[:2] == [default, [*default, "-x", "tests/test_layout.py"]]
     assert [c[4:] for c in commands[2:]] == [["-n", "0"], ["-n4"], ["-p", "no:xdist"]]
+    monkeypatch.setenv("PYTEST_XDIST_AUTO_NUM_WORKERS", "7")  # xdist's own choice stands
+    cli._self_test([])
+    assert commands[-1][4:6] == ["-n", "7"]
     real = importlib.util.find_spec
     monkeypatch.setattr(
         importlib.util, "find_spec", lambda name, *a: None if name == "xdist" else real(name, *a)
