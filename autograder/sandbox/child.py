@@ -241,13 +241,8 @@ def _threads_of_this_user() -> int | None:
         try:
             if os.stat(f"/proc/{name}").st_uid != uid:
                 continue
-            fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
-            try:
-                data = os.read(fd, 4096)
-            finally:
-                os.close(fd)
-            # after "pid (name) ": state, ppid, ... num_threads is the 18th field
-            count += int(data[data.rindex(b")") + 2 :].split(None, 18)[17])
+            # from the state on: state, ppid, ... num_threads is the 18th field
+            count += int(isolation.proc_stat(name).split(None, 18)[17])
         except (OSError, ValueError, IndexError):
             continue  # it ended while we looked
     return count

@@ -150,6 +150,17 @@ def die_with_parent() -> bool:
 CHEAP_PROCESS_TABLE = sys.platform.startswith("linux")
 
 
+def proc_stat(pid: str) -> bytes:
+    """Linux: ``/proc/PID/stat`` after its ``pid (name) ``: the fields from the state on
+    (OSError when the process ended; ValueError when the file is cut short)."""
+    fd = os.open(f"/proc/{pid}/stat", os.O_RDONLY)  # half the cost of open() and a buffer
+    try:
+        data = os.read(fd, 4096)
+    finally:
+        os.close(fd)
+    return data[data.rindex(b")") + 2 :]
+
+
 def _process_table():
     """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown."""
     if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
@@ -157,13 +168,8 @@ def _process_table():
         for name in os.listdir("/proc"):
             if not name.isdigit():
                 continue
-            try:  # os.open and one read: half the cost of open() and its buffered file
-                fd = os.open(f"/proc/{name}/stat", os.O_RDONLY)
-                try:
-                    data = os.read(fd, 4096)
-                finally:
-                    os.close(fd)
-                fields = data[data.rindex(b")") + 2 :].split(None, 3)
+            try:
+                fields = proc_stat(name).split(None, 3)
                 table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
             except (OSError, ValueError, IndexError):
                 continue  # it ended while we looked
