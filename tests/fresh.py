@@ -23,7 +23,7 @@ from autograder.instructor import pins
 CACHE = os.environ.get("RLGRADE_WHEELHOUSE") or os.path.join(
     os.path.expanduser("~"), ".cache", "rlgrade", "wheelhouse"
 )
-BUILD = ("setuptools",)  # what `pip install -e .` builds the project with
+BUILD = ("setuptools",)  # what the container recipe's `pip install .` builds it with
 
 
 def find_python(version: str) -> str | None:

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Gradescope runs this once, in /autograder/source, to build the grading image.
+# Gradescope runs this once, in /autograder/source, to build the grading image: it
+# installs the pinned dependencies.
 # requirements.txt pins the dependencies for the Python named in python-version;
 # PYTHON chooses the interpreter (python3 by default).
 set -euo pipefail
@@ -18,4 +19,5 @@ fi
 # Ubuntu 24.04 marks its Python as externally managed; older pips ignore this variable.
 export PIP_BREAK_SYSTEM_PACKAGES=1
 "$PYTHON" -m pip install -r requirements.txt
-"$PYTHON" -m pip install --no-deps -e .
+# Nothing more: run_autograder runs autograder.py from this folder, which imports the
+# framework from here (installing the project as well cost a build of it each time).
