@@ -205,6 +205,36 @@ def test_the_process_table_finds_what_a_process_started_below_it():
         sleeper.wait()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_a_tests_time_counts_the_processes_agent_code_started():
+    """A worker that waits while a process it started spins: its own CPU-time limit never
+    fires, so the grader adds up the time of the test's processes (design note 102).
+    Over the limit only with a stray's time counted; never for the worker's time alone,
+    which its own limit holds to the tick."""
+    import time
+
+    spinner = "import os, time\nif os.fork() == 0:\n    while True: pass\ntime.sleep(60)\n"
+    parent = subprocess.Popen([sys.executable, "-c", spinner], start_new_session=True)
+    worker = grader.Worker.__new__(grader.Worker)  # no slot: only the watch's own state
+    try:
+        worker.process, worker._cpu_limit = parent, 0.3
+        worker._cpu_base = isolation.process_cpu(parent.pid)
+        assert worker._cpu_base is not None
+        deadline = time.monotonic() + 30
+        while not worker._tree_over():
+            assert time.monotonic() < deadline, isolation.tree_cpu(parent.pid)
+            time.sleep(0.05)
+        own, others = isolation.tree_cpu(parent.pid)
+        assert others > 0.3 and own - worker._cpu_base < 0.3
+        worker._cpu_base = -10.0  # the worker's own time over the limit, no stray counted
+        isolation.stop_strays(parent.pid)
+        assert isolation.tree_cpu(parent.pid)[1] == 0 and not worker._tree_over()
+    finally:
+        isolation.stop_strays(parent.pid)
+        parent.kill()
+        parent.wait()
+
+
 # -- the next test's request, sent while the grader judges ---------------------------------
 def _analysis_request(name: str) -> dict:
     with open(os.path.join(ROOT, "test_cases", "q3", name), encoding="utf-8") as handle:

@@ -33,6 +33,9 @@ if TYPE_CHECKING:
     from typing import IO, Any
 
 START_TIMEOUT_S = 60.0  # for a new worker to say hello (outside any test's time limit)
+# How often the grader adds up the CPU time of a test's processes (Linux), for the
+# processes agent code starts, whose time the worker's own CPU-time limit does not count.
+TREE_WATCH_EVERY_S = 0.25
 
 _BOOT = (
     "import sys; sys.path.insert(0, sys.argv[1]); "
@@ -318,6 +321,9 @@ class Worker:
         self._responses: queue.Queue[tuple[str, Any, float]] = queue.Queue()
         self._stderr: _Tail | None = None
         self._cpu_limit: float | None = None
+        # The worker's CPU seconds when the test's request was sent, while the grader
+        # adds up the time of the test's processes (None: it does not).
+        self._cpu_base: float | None = None
         self._job: Any = None  # isolation.windows_job's (Windows)
         self._watch: isolation.MemoryWatch | None = None
         self.enforced: set[str] | None = None  # what the last worker said it enforces
@@ -435,6 +441,7 @@ class Worker:
             started = sent_ahead.started
             deadline = min(sent_ahead.deadline, time.monotonic() + timeout)
             self._cpu_limit = sent_ahead.cpu_s
+            self._cpu_base = sent_ahead.cpu_base
         else:
             if sent_ahead is not None:
                 self._drop(sent_ahead)
@@ -443,6 +450,7 @@ class Worker:
                 return failed
             self._cpu_limit = cpu_s if cpu_s is not None else timeout
             self.loading = None
+            self._cpu_base = self._tree_base()
             started = time.monotonic()
             deadline = started + timeout  # writing the request counts too
             sent = self._send(dict(request, cpu_s=self._cpu_limit), deadline, timeout)
@@ -459,6 +467,8 @@ class Worker:
                 wait = remaining
                 if self._watch is not None:
                     wait = min(wait, self._watch.every)
+                if self._cpu_base is not None:
+                    wait = min(wait, TREE_WATCH_EVERY_S)
                 if on_progress is not None:
                     wait = min(wait, channel.PROGRESS_EVERY_S)
                 try:
@@ -470,6 +480,15 @@ class Worker:
                             "memory_limit",
                             f"the agent used more than the memory limit of "
                             f"{self.limits.memory_mb} MB (the grader stopped it)",
+                        )
+                    if self._tree_over():
+                        self.stop()
+                        return _error(
+                            "cpu_limit",
+                            f"the agent used more than the CPU time limit of "
+                            f"{self._cpu_limit:g} s, counting the processes it started (the "
+                            "grader stopped them all)",
+                            loading=self.loading,
                         )
                     if on_progress is not None:
                         on_progress(None, time.monotonic() - started)
@@ -516,11 +535,12 @@ class Worker:
         if process is None or process.poll() is not None:
             return
         cpu = cpu_s if cpu_s is not None else timeout
+        base = self._tree_base()
         started = time.monotonic()
         deadline = started + timeout
         self.loading = None
         if self._send(dict(request, cpu_s=cpu), deadline, timeout) is None:
-            self._ahead = _Ahead(request, started, deadline, cpu)
+            self._ahead = _Ahead(request, started, deadline, cpu, base)
         else:
             self.stop()
 
@@ -565,6 +585,26 @@ class Worker:
     def limits_cpu_time(self) -> bool:
         """Whether the running worker enforces a CPU-time limit per test."""
         return self.enforced is not None and isolation.CPU_TIME in self.enforced
+
+    def _tree_base(self) -> float | None:
+        """The worker's CPU seconds now, where the grader adds up the CPU time of a test's
+        processes (a worker that limits its own CPU time, on Linux); else None."""
+        if self.process is None or not self.limits_cpu_time or not self.platform.process_groups:
+            return None
+        return isolation.process_cpu(self.process.pid)
+
+    def _tree_over(self) -> bool:
+        """Whether the processes agent code started during the test, with the worker,
+        used more CPU time than the test's limit. The worker's own limit counts only its
+        own time, so a fork bomb's children took the CPU until the wall clock's guard."""
+        process = self.process
+        if self._cpu_base is None or self._cpu_limit is None or process is None:
+            return False
+        found = isolation.tree_cpu(process.pid)
+        if found is None:
+            return False
+        own, others = found
+        return others > 0 and own - self._cpu_base + others > self._cpu_limit
 
     def _await_hello(self, limit: float) -> dict | None:
         """Wait for a new worker's hello (None), or say why it did not come (an error)."""
@@ -745,15 +785,19 @@ class Worker:
 
 
 class _Ahead:
-    """A request :meth:`Worker.send_ahead` sent: what, when, its deadline, its CPU limit."""
+    """A request :meth:`Worker.send_ahead` sent: what, when, its deadline, its CPU limit,
+    the worker's CPU time then (or None)."""
 
-    __slots__ = ("request", "started", "deadline", "cpu_s")
+    __slots__ = ("request", "started", "deadline", "cpu_s", "cpu_base")
 
-    def __init__(self, request: dict, started: float, deadline: float, cpu_s: float):
+    def __init__(
+        self, request: dict, started: float, deadline: float, cpu_s: float, cpu_base: float | None
+    ):
         self.request = request
         self.started = started
         self.deadline = deadline
         self.cpu_s = cpu_s
+        self.cpu_base = cpu_base
 
 
 class _Tail:

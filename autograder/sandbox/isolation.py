@@ -161,16 +161,20 @@ def proc_stat(pid: str) -> bytes:
     return data[data.rindex(b")") + 2 :]
 
 
-def _process_table():
-    """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown."""
+def _process_table(cpu: dict[int, int] | None = None):
+    """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown. Given
+    ``cpu`` (Linux), it also gets each process's CPU time in clock ticks: user and
+    system, its own and that of the children it waited for."""
     if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
         table = {}
         for name in os.listdir("/proc"):
             if not name.isdigit():
                 continue
             try:
-                fields = proc_stat(name).split(None, 3)
+                fields = proc_stat(name).split(None, 3 if cpu is None else 16)
                 table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
+                if cpu is not None:
+                    cpu[int(name)] = _ticks(fields)
             except (OSError, ValueError, IndexError):
                 continue  # it ended while we looked
         return table
@@ -214,6 +218,37 @@ def strays(root: int, group: bool = True, table=None) -> list[int] | None:
         found |= {pid for pid, (_s, _pp, pgid) in table.items() if pgid == root}
     found.discard(root)
     return sorted(pid for pid in found if table[pid][0] not in ("Z", "X"))
+
+
+def _ticks(fields: list[bytes]) -> int:
+    """utime + stime + cutime + cstime of a stat line's fields (from the state on)."""
+    return sum(int(tick) for tick in fields[11:15])
+
+
+def process_cpu(pid: int) -> float | None:
+    """Linux: the CPU seconds of ``pid``, with the children it waited for; None elsewhere,
+    or when it has ended."""
+    if not CHEAP_PROCESS_TABLE:
+        return None
+    try:
+        return _ticks(proc_stat(str(pid)).split(None, 16)) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def tree_cpu(root: int) -> tuple[float, float] | None:
+    """Linux: the CPU seconds of ``root`` and, summed, of its strays (as :func:`strays`
+    finds them), each with the children it waited for; None elsewhere, or when ``root``
+    has ended. The strays' time is what a CPU-time limit on ``root`` alone misses."""
+    if not CHEAP_PROCESS_TABLE:
+        return None
+    cpu: dict[int, int] = {}
+    table = _process_table(cpu)
+    if table is None or root not in cpu:
+        return None
+    tick = os.sysconf("SC_CLK_TCK")
+    others = sum(cpu.get(pid, 0) for pid in strays(root, table=table) or ())
+    return cpu[root] / tick, others / tick
 
 
 def stop_strays(root: int, group: bool = True, rounds: int = 50) -> int:
