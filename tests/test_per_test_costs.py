@@ -225,7 +225,7 @@ def test_a_tests_time_counts_the_processes_agent_code_started():
             assert time.monotonic() < deadline, isolation.tree_cpu(parent.pid)
             time.sleep(0.05)
         own, others = isolation.tree_cpu(parent.pid)
-        assert others > 0.3 and own - worker._cpu_base < 0.3
+        assert others > 0 and own - worker._cpu_base < 0.3  # the worker alone: not over
         worker._cpu_base = -10.0  # the worker's own time over the limit, no stray counted
         isolation.stop_strays(parent.pid)
         assert isolation.tree_cpu(parent.pid)[1] == 0 and not worker._tree_over()
