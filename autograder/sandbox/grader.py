@@ -324,6 +324,7 @@ class Worker:
         # The worker's CPU seconds when the test's request was sent, while the grader
         # adds up the time of the test's processes (None: it does not).
         self._cpu_base: float | None = None
+        self._tree_next = 0.0  # when the grader adds them up next (time.monotonic())
         self._job: Any = None  # isolation.windows_job's (Windows)
         self._watch: isolation.MemoryWatch | None = None
         self.enforced: set[str] | None = None  # what the last worker said it enforces
@@ -442,6 +443,7 @@ class Worker:
             deadline = min(sent_ahead.deadline, time.monotonic() + timeout)
             self._cpu_limit = sent_ahead.cpu_s
             self._cpu_base = sent_ahead.cpu_base
+            self._tree_next = started + TREE_WATCH_EVERY_S
         else:
             if sent_ahead is not None:
                 self._drop(sent_ahead)
@@ -452,6 +454,7 @@ class Worker:
             self.loading = None
             self._cpu_base = self._tree_base()
             started = time.monotonic()
+            self._tree_next = started + TREE_WATCH_EVERY_S
             deadline = started + timeout  # writing the request counts too
             sent = self._send(dict(request, cpu_s=self._cpu_limit), deadline, timeout)
             if sent is not None:
@@ -474,22 +477,9 @@ class Worker:
                 try:
                     kind, response, came = self._responses.get(timeout=wait)
                 except queue.Empty:
-                    if self._watch is not None and self._watch.over(self.limits.memory_mb << 20):
-                        self.stop()
-                        return _error(
-                            "memory_limit",
-                            f"the agent used more than the memory limit of "
-                            f"{self.limits.memory_mb} MB (the grader stopped it)",
-                        )
-                    if self._tree_over():
-                        self.stop()
-                        return _error(
-                            "cpu_limit",
-                            f"the agent used more than the CPU time limit of "
-                            f"{self._cpu_limit:g} s, counting the processes it started (the "
-                            "grader stopped them all)",
-                            loading=self.loading,
-                        )
+                    over = self._over_a_watch()
+                    if over is not None:
+                        return over
                     if on_progress is not None:
                         on_progress(None, time.monotonic() - started)
                     continue
@@ -504,6 +494,9 @@ class Worker:
             if "hello" in response:  # only a new worker's first message counts
                 continue
             if channel.is_progress(response):  # the agent's word: checked, never scored
+                over = self._over_a_watch()  # however often progress comes
+                if over is not None:
+                    return over
                 progress = channel.read_progress(response)
                 if progress is not None:
                     if "loading" in progress:
@@ -585,6 +578,32 @@ class Worker:
     def limits_cpu_time(self) -> bool:
         """Whether the running worker enforces a CPU-time limit per test."""
         return self.enforced is not None and isolation.CPU_TIME in self.enforced
+
+    def _over_a_watch(self) -> dict | None:
+        """The error of a test past a limit the grader watches from outside (the memory
+        of a portable worker, the CPU time of the test's processes), the worker stopped;
+        else None. Each watch looks at most as often as it is meant to."""
+        if self._watch is not None and self._watch.over(self.limits.memory_mb << 20):
+            self.stop()
+            return _error(
+                "memory_limit",
+                f"the agent used more than the memory limit of {self.limits.memory_mb} MB "
+                "(the grader stopped it)",
+            )
+        now = time.monotonic()
+        if self._cpu_base is None or now < self._tree_next:
+            return None
+        self._tree_next = now + TREE_WATCH_EVERY_S
+        if not self._tree_over():
+            return None
+        limit = self._cpu_limit
+        self.stop()
+        return _error(
+            "cpu_limit",
+            f"the agent used more than the CPU time limit of {limit:g} s, counting the "
+            "processes it started (the grader stopped them all)",
+            loading=self.loading,
+        )
 
     def _tree_base(self) -> float | None:
         """The worker's CPU seconds now, where the grader adds up the CPU time of a test's
