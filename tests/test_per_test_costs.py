@@ -208,27 +208,49 @@ def test_the_process_table_finds_what_a_process_started_below_it():
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
 def test_a_tests_time_counts_the_processes_agent_code_started():
     """A worker that waits while a process it started spins: its own CPU-time limit never
-    fires, so the grader adds up the time of the test's processes (design note 102).
-    Over the limit only with a stray's time counted; never for the worker's time alone,
-    which its own limit holds to the tick."""
+    fires, so the grader adds up the time of the test's processes (design note 102):
+    over the limit only with a stray's time counted, never for the worker's time alone
+    (its own limit holds that to the tick); and a stray of an earlier test, stopped and
+    waited for by the worker later, never counts in the next one."""
+    import signal
     import time
 
-    spinner = "import os, time\nif os.fork() == 0:\n    while True: pass\ntime.sleep(60)\n"
-    parent = subprocess.Popen([sys.executable, "-c", spinner], start_new_session=True)
+    parent_code = (
+        "import os, signal, time\n"
+        "def again(*_):\n"  # the next test: wait for the last one's child, start another
+        "    os.waitpid(-1, 0)\n"
+        "    if os.fork() == 0:\n"
+        "        started = time.process_time()\n"
+        "        while time.process_time() - started < 0.1: pass\n"
+        "        time.sleep(60)\n"
+        "signal.signal(signal.SIGUSR1, again)\n"
+        "if os.fork() == 0:\n"
+        "    while True: pass\n"
+        "while True: time.sleep(60)\n"
+    )
+    parent = subprocess.Popen([sys.executable, "-c", parent_code], start_new_session=True)
     worker = grader.Worker.__new__(grader.Worker)  # no slot: only the watch's own state
     try:
         worker.process, worker._cpu_limit = parent, 0.3
         worker._cpu_base = isolation.process_cpu(parent.pid)
         assert worker._cpu_base is not None
         deadline = time.monotonic() + 30
-        while not worker._tree_over():
-            assert time.monotonic() < deadline, isolation.tree_cpu(parent.pid)
-            time.sleep(0.05)
+
+        def until(condition):
+            while not condition():
+                assert time.monotonic() < deadline, isolation.tree_cpu(parent.pid)
+                time.sleep(0.05)
+
+        until(worker._tree_over)
         own, others = isolation.tree_cpu(parent.pid)
         assert others > 0 and own - worker._cpu_base < 0.3  # the worker alone: not over
-        worker._cpu_base = -10.0  # the worker's own time over the limit, no stray counted
-        isolation.stop_strays(parent.pid)
+        isolation.stop_strays(parent.pid)  # the test ends: its stray is stopped
+        worker._cpu_base = -10.0  # the worker's own time far over the limit, no stray
         assert isolation.tree_cpu(parent.pid)[1] == 0 and not worker._tree_over()
+        worker._cpu_base = isolation.process_cpu(parent.pid)  # the next test
+        parent.send_signal(signal.SIGUSR1)  # waits for the spinner: its time is the parent's
+        until(lambda: isolation.tree_cpu(parent.pid)[1] >= 0.05)
+        assert not worker._tree_over()  # the spinner's 0.3 s were the last test's
     finally:
         isolation.stop_strays(parent.pid)
         parent.kill()

@@ -248,6 +248,72 @@ def test_an_endless_loop_costs_its_cpu_limit_and_not_a_second_more(tmp_path):
     assert 1.0 < used < 1.65, used
 
 
+HELPER = """
+
+# -- for a test: each test starts a helper that works 0.6 s, then waits --
+import os as _os
+import select as _select
+import time as _time
+
+_helper = [0]
+
+
+def _start_helper():
+    try:
+        if _helper[0]:
+            _os.kill(_helper[0], 0)  # this test's helper still lives
+            return
+    except ProcessLookupError:
+        pass
+    read, write = _os.pipe()
+    child = _os.fork()
+    if child == 0:
+        started = _time.process_time()
+        while _time.process_time() - started < 0.6:
+            pass
+        _os.write(write, b"done")
+        _time.sleep(60)
+        _os._exit(0)
+    _helper[0] = child
+    _select.select([read], [], [], 2.0)  # at the lowest priority it may not get its turn
+
+
+_plain_init = ValueIterationAgent.__init__
+
+
+def _init(self, *args, **kwargs):
+    _start_helper()
+    _plain_init(self, *args, **kwargs)
+
+
+ValueIterationAgent.__init__ = _init
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_a_helper_process_of_an_earlier_test_never_counts_in_the_next(tmp_path):
+    """Each test starts a helper that works 0.6 s of a 1 s limit: every test passes, the
+    request sent ahead too. The grader stops each test's helper when it ends and the
+    worker waits for it in the next; its time, then the worker's, is not the next
+    test's (design note 102; the first form of the watch failed every second test)."""
+    from autograder.sandbox.grader import Worker
+
+    folder = tmp_path / "agent"
+    shutil.copytree(os.path.join(ROOT, "tests", "fixtures", "classic_solution"), folder)
+    with open(folder / "valueIterationAgents.py", "a", encoding="utf-8") as handle:
+        handle.write(HELPER)
+    request = q1_request()
+    with Worker(str(folder)) as worker:
+        answers = [worker.call(request, timeout=30, cpu_s=1.0) for _ in range(3)]
+        answers.append(
+            worker.call(
+                request, timeout=30, cpu_s=1.0, ahead=lambda: worker.send_ahead(request, 30, 1.0)
+            )
+        )
+        answers.append(worker.call(request, timeout=30, cpu_s=1.0))
+    assert [answer.get("ok") for answer in answers] == [True] * 5, answers
+
+
 @pytest.mark.skipif(not hasattr(os, "register_at_fork"), reason="no fork")
 def test_processes_agent_code_forks_run_at_the_lowest_priority(tmp_path):
     """A fork bomb's copies share the cores with the worker, whose own CPU time is the

@@ -321,7 +321,7 @@ class Worker:
         self._responses: queue.Queue[tuple[str, Any, float]] = queue.Queue()
         self._stderr: _Tail | None = None
         self._cpu_limit: float | None = None
-        # The worker's CPU seconds when the test's request was sent, while the grader
+        # The worker's own CPU seconds when the test's request was sent, while the grader
         # adds up the time of the test's processes (None: it does not).
         self._cpu_base: float | None = None
         self._tree_next = 0.0  # when the grader adds them up next (time.monotonic())
@@ -598,16 +598,17 @@ class Worker:
             return None
         limit = self._cpu_limit
         self.stop()
-        return _error(
-            "cpu_limit",
+        message = (
             f"the agent used more than the CPU time limit of {limit:g} s, counting the "
-            "processes it started (the grader stopped them all)",
-            loading=self.loading,
+            "processes it started (the grader stopped them all)"
         )
+        if self.loading:
+            message += f" while loading {self.loading}.py"
+        return _error("cpu_limit", message, loading=self.loading)
 
     def _tree_base(self) -> float | None:
-        """The worker's CPU seconds now, where the grader adds up the CPU time of a test's
-        processes (a worker that limits its own CPU time, on Linux); else None."""
+        """The worker's own CPU seconds now, where the grader adds up the CPU time of a
+        test's processes (a worker that limits its own CPU time, on Linux); else None."""
         if self.process is None or not self.limits_cpu_time or not self.platform.process_groups:
             return None
         return isolation.process_cpu(self.process.pid)
@@ -615,7 +616,9 @@ class Worker:
     def _tree_over(self) -> bool:
         """Whether the processes agent code started during the test, with the worker,
         used more CPU time than the test's limit. The worker's own limit counts only its
-        own time, so a fork bomb's children took the CPU until the wall clock's guard."""
+        own time, so a fork bomb's children took the CPU until the wall clock's guard.
+        Counted: the worker's own time since the request, and that of its strays while
+        they live (the processes of earlier tests were stopped when those ended)."""
         process = self.process
         if self._cpu_base is None or self._cpu_limit is None or process is None:
             return False

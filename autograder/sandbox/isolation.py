@@ -161,10 +161,10 @@ def proc_stat(pid: str) -> bytes:
     return data[data.rindex(b")") + 2 :]
 
 
-def _process_table(cpu: dict[int, int] | None = None):
+def _process_table(cpu: dict[int, tuple[int, int]] | None = None):
     """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown. Given
-    ``cpu`` (Linux), it also gets each process's CPU time in clock ticks: user and
-    system, its own and that of the children it waited for."""
+    ``cpu`` (Linux), it also gets each process's CPU time in clock ticks, user and
+    system: its own, and that of the children it waited for."""
     if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
         table = {}
         for name in os.listdir("/proc"):
@@ -174,7 +174,8 @@ def _process_table(cpu: dict[int, int] | None = None):
                 fields = proc_stat(name).split(None, 3 if cpu is None else 16)
                 table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
                 if cpu is not None:
-                    cpu[int(name)] = _ticks(fields)
+                    own = _ticks(fields, waited=False)
+                    cpu[int(name)] = (own, _ticks(fields) - own)
             except (OSError, ValueError, IndexError):
                 continue  # it ended while we looked
         return table
@@ -220,35 +221,39 @@ def strays(root: int, group: bool = True, table=None) -> list[int] | None:
     return sorted(pid for pid in found if table[pid][0] not in ("Z", "X"))
 
 
-def _ticks(fields: list[bytes]) -> int:
-    """utime + stime + cutime + cstime of a stat line's fields (from the state on)."""
-    return sum(int(tick) for tick in fields[11:15])
+def _ticks(fields: list[bytes], waited: bool = True) -> int:
+    """utime + stime (+ cutime + cstime, the children it waited for) of a stat line's
+    fields (from the state on)."""
+    return sum(int(tick) for tick in fields[11 : 15 if waited else 13])
 
 
 def process_cpu(pid: int) -> float | None:
-    """Linux: the CPU seconds of ``pid``, with the children it waited for; None elsewhere,
-    or when it has ended."""
+    """Linux: the CPU seconds of ``pid`` itself (every thread of it; not the children it
+    waited for); None elsewhere, or when it has ended."""
     if not CHEAP_PROCESS_TABLE:
         return None
     try:
-        return _ticks(proc_stat(str(pid)).split(None, 16)) / os.sysconf("SC_CLK_TCK")
+        return _ticks(proc_stat(str(pid)).split(None, 13), False) / os.sysconf("SC_CLK_TCK")
     except (OSError, ValueError, IndexError):
         return None
 
 
 def tree_cpu(root: int) -> tuple[float, float] | None:
-    """Linux: the CPU seconds of ``root`` and, summed, of its strays (as :func:`strays`
-    finds them), each with the children it waited for; None elsewhere, or when ``root``
-    has ended. The strays' time is what a CPU-time limit on ``root`` alone misses."""
+    """Linux: the CPU seconds of ``root`` itself, and those of its live strays (as
+    :func:`strays` finds them) summed, each with the children it waited for; None
+    elsewhere, or when ``root`` has ended. The strays' time is what a CPU-time limit on
+    ``root`` alone misses. A process that has ended counts no more (its time goes to its
+    parent's children, which are not counted for ``root``): so the strays of an earlier
+    test, stopped and waited for later, never count in the next."""
     if not CHEAP_PROCESS_TABLE:
         return None
-    cpu: dict[int, int] = {}
+    cpu: dict[int, tuple[int, int]] = {}
     table = _process_table(cpu)
     if table is None or root not in cpu:
         return None
     tick = os.sysconf("SC_CLK_TCK")
-    others = sum(cpu.get(pid, 0) for pid in strays(root, table=table) or ())
-    return cpu[root] / tick, others / tick
+    others = sum(sum(cpu.get(pid, (0, 0))) for pid in strays(root, table=table) or ())
+    return cpu[root][0] / tick, others / tick
 
 
 def stop_strays(root: int, group: bool = True, rounds: int = 50) -> int:
