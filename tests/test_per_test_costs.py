@@ -206,12 +206,41 @@ def test_the_process_table_finds_what_a_process_started_below_it():
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
+def test_a_process_whose_first_thread_ended_while_others_run_is_still_found():
+    """Its first thread gone (pthread_exit), /proc shows the process as a zombie while its
+    other threads run on: still a stray to stop, and its user's process."""
+    import time
+
+    code = (
+        "import ctypes, threading\n"
+        "def spin():\n"
+        "    while True: pass\n"
+        "threading.Thread(target=spin).start()\n"
+        "ctypes.CDLL(None).pthread_exit(None)\n"
+    )
+    leader = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.monotonic() + 30
+        while isolation.proc_stat(str(leader.pid))[:1] != b"Z":
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        assert leader.pid in isolation.strays(os.getpid(), group=False)
+        assert leader.pid in isolation.process_users()
+        assert isolation.stop_strays(os.getpid(), group=False) >= 1
+        leader.wait(timeout=30)  # killed: its threads too
+    finally:
+        leader.kill()
+        leader.wait()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
 def test_a_tests_time_counts_the_processes_agent_code_started():
     """A worker that waits while a process it started spins: its own CPU-time limit never
     fires, so the grader adds up the time of the test's processes (design note 102):
     over the limit only with a stray's time counted, never for the worker's time alone
     (its own limit holds that to the tick); and a stray of an earlier test, stopped and
-    waited for by the worker later, never counts in the next one."""
+    waited for by the worker later, never counts in the next one, nor what it used
+    before the next one's request while it was still ending."""
     import signal
     import time
 
@@ -232,8 +261,8 @@ def test_a_tests_time_counts_the_processes_agent_code_started():
     worker = grader.Worker.__new__(grader.Worker)  # no slot: only the watch's own state
     try:
         worker.process, worker._cpu_limit = parent, 0.3
-        worker._cpu_base = isolation.process_cpu(parent.pid)
-        assert worker._cpu_base is not None
+        worker._cpu_base = (isolation.process_cpu(parent.pid), {})
+        assert worker._cpu_base[0] is not None
         deadline = time.monotonic() + 30
 
         def until(condition):
@@ -241,15 +270,20 @@ def test_a_tests_time_counts_the_processes_agent_code_started():
                 assert time.monotonic() < deadline, isolation.tree_cpu(parent.pid)
                 time.sleep(0.05)
 
+        until(lambda: sum(isolation.tree_cpu(parent.pid)[1].values()) >= 0.4)
+        # A request sent while a stray runs on (an earlier test's, still ending): only what
+        # it uses from then on counts.
+        worker._cpu_base = isolation.tree_cpu(parent.pid)
+        assert not worker._tree_over()
         until(worker._tree_over)
-        own, others = isolation.tree_cpu(parent.pid)
-        assert others > 0 and own - worker._cpu_base < 0.3  # the worker alone: not over
+        own, strays = isolation.tree_cpu(parent.pid)
+        assert sum(strays.values()) > 0 and own - worker._cpu_base[0] < 0.3  # alone: not over
         isolation.stop_strays(parent.pid)  # the test ends: its stray is stopped
-        worker._cpu_base = -10.0  # the worker's own time far over the limit, no stray
-        assert isolation.tree_cpu(parent.pid)[1] == 0 and not worker._tree_over()
-        worker._cpu_base = isolation.process_cpu(parent.pid)  # the next test
+        worker._cpu_base = (-10.0, {})  # the worker's own time far over the limit, no stray
+        assert isolation.tree_cpu(parent.pid)[1] == {} and not worker._tree_over()
+        worker._cpu_base = (isolation.process_cpu(parent.pid), {})  # the next test
         parent.send_signal(signal.SIGUSR1)  # waits for the spinner: its time is the parent's
-        until(lambda: isolation.tree_cpu(parent.pid)[1] >= 0.05)
+        until(lambda: sum(isolation.tree_cpu(parent.pid)[1].values()) >= 0.05)
         assert not worker._tree_over()  # the spinner's 0.3 s were the last test's
     finally:
         isolation.stop_strays(parent.pid)

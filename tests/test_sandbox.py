@@ -263,7 +263,7 @@ def _start_helper():
         if _helper[0]:
             _os.kill(_helper[0], 0)  # this test's helper still lives
             return
-    except ProcessLookupError:
+    except OSError:  # gone (or its number another user's since)
         pass
     read, write = _os.pipe()
     child = _os.fork()

@@ -321,9 +321,11 @@ class Worker:
         self._responses: queue.Queue[tuple[str, Any, float]] = queue.Queue()
         self._stderr: _Tail | None = None
         self._cpu_limit: float | None = None
-        # The worker's own CPU seconds when the test's request was sent, while the grader
-        # adds up the time of the test's processes (None: it does not).
-        self._cpu_base: float | None = None
+        # While the grader adds up the time of the test's processes (None: it does not):
+        # the worker's own CPU seconds when the request was sent, and the time of any
+        # stray then (the last test's, stopped but perhaps still ending).
+        self._cpu_base: tuple[float, dict] | None = None
+        self._stopped_strays = False  # whether the last test's end stopped any
         self._tree_next = 0.0  # when the grader adds them up next (time.monotonic())
         self._job: Any = None  # isolation.windows_job's (Windows)
         self._watch: isolation.MemoryWatch | None = None
@@ -341,6 +343,7 @@ class Worker:
         return framework_copy(os.path.join(slot.folder, RUNTIME))
 
     def _start(self) -> None:
+        self._stopped_strays = False  # a new worker: no stray of its own yet
         if os.path.basename(self.framework).startswith(SHARED_RUNTIME):
             try:
                 os.utime(self.framework)  # still in use, at every (re)start: not pruned
@@ -606,12 +609,18 @@ class Worker:
             message += f" while loading {self.loading}.py"
         return _error("cpu_limit", message, loading=self.loading)
 
-    def _tree_base(self) -> float | None:
-        """The worker's own CPU seconds now, where the grader adds up the CPU time of a
-        test's processes (a worker that limits its own CPU time, on Linux); else None."""
+    def _tree_base(self) -> tuple[float, dict] | None:
+        """Where the grader adds up the CPU time of a test's processes (a worker that
+        limits its own CPU time, on Linux): the worker's own CPU seconds now, and the
+        time of its strays (none but after a test whose strays were stopped: a killed
+        process may still be ending, its time growing, when the next request goes).
+        Else None."""
         if self.process is None or not self.limits_cpu_time or not self.platform.process_groups:
             return None
-        return isolation.process_cpu(self.process.pid)
+        if not self._stopped_strays:
+            own = isolation.process_cpu(self.process.pid)
+            return None if own is None else (own, {})
+        return isolation.tree_cpu(self.process.pid)
 
     def _tree_over(self) -> bool:
         """Whether the processes agent code started during the test, with the worker,
@@ -625,8 +634,10 @@ class Worker:
         found = isolation.tree_cpu(process.pid)
         if found is None:
             return False
-        own, others = found
-        return others > 0 and own - self._cpu_base + others > self._cpu_limit
+        own, strays = found
+        own_before, before = self._cpu_base
+        others = sum(max(0.0, used - before.get(key, 0.0)) for key, used in strays.items())
+        return others > 0 and own - own_before + others > self._cpu_limit
 
     def _await_hello(self, limit: float) -> dict | None:
         """Wait for a new worker's hello (None), or say why it did not come (an error)."""
@@ -723,6 +734,7 @@ class Worker:
         if not isolation.CHEAP_PROCESS_TABLE and not response.get("children"):
             return  # macOS: listing processes costs a ps; orphans go when grading ends
         count = isolation.stop_strays(self.process.pid)
+        self._stopped_strays = count > 0
         if count:
             were = (
                 "processes your code started were" if count > 1 else "process your code started was"
@@ -812,9 +824,7 @@ class _Ahead:
 
     __slots__ = ("request", "started", "deadline", "cpu_s", "cpu_base")
 
-    def __init__(
-        self, request: dict, started: float, deadline: float, cpu_s: float, cpu_base: float | None
-    ):
+    def __init__(self, request: dict, started: float, deadline: float, cpu_s: float, cpu_base):
         self.request = request
         self.started = started
         self.deadline = deadline

@@ -161,21 +161,25 @@ def proc_stat(pid: str) -> bytes:
     return data[data.rindex(b")") + 2 :]
 
 
-def _process_table(cpu: dict[int, tuple[int, int]] | None = None):
-    """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown. Given
+def _process_table(cpu: dict[int, tuple[int, int, int]] | None = None):
+    """``{pid: (state, ppid, pgid)}`` of every process, or None where unknown. A zombie
+    whose other threads still run (its first thread ended alone) is shown running. Given
     ``cpu`` (Linux), it also gets each process's CPU time in clock ticks, user and
-    system: its own, and that of the children it waited for."""
+    system (its own, and that of the children it waited for) and its start time."""
     if sys.platform.startswith("linux") and os.path.isdir("/proc/self"):
         table = {}
         for name in os.listdir("/proc"):
             if not name.isdigit():
                 continue
             try:
-                fields = proc_stat(name).split(None, 3 if cpu is None else 16)
-                table[int(name)] = (fields[0].decode("ascii"), int(fields[1]), int(fields[2]))
+                fields = proc_stat(name).split(None, 3 if cpu is None else 20)
+                state = fields[0].decode("ascii")
+                if state == "Z" and int(b" ".join(fields[3:]).split(None, 15)[14]) > 1:
+                    state = "R"  # num_threads: a zombie leader whose threads live on
+                table[int(name)] = (state, int(fields[1]), int(fields[2]))
                 if cpu is not None:
                     own = _ticks(fields, waited=False)
-                    cpu[int(name)] = (own, _ticks(fields) - own)
+                    cpu[int(name)] = (own, _ticks(fields) - own, int(fields[19]))
             except (OSError, ValueError, IndexError):
                 continue  # it ended while we looked
         return table
@@ -238,22 +242,25 @@ def process_cpu(pid: int) -> float | None:
         return None
 
 
-def tree_cpu(root: int) -> tuple[float, float] | None:
-    """Linux: the CPU seconds of ``root`` itself, and those of its live strays (as
-    :func:`strays` finds them) summed, each with the children it waited for; None
-    elsewhere, or when ``root`` has ended. The strays' time is what a CPU-time limit on
-    ``root`` alone misses. A process that has ended counts no more (its time goes to its
-    parent's children, which are not counted for ``root``): so the strays of an earlier
-    test, stopped and waited for later, never count in the next."""
+def tree_cpu(root: int) -> tuple[float, dict[tuple[int, int], float]] | None:
+    """Linux: the CPU seconds of ``root`` itself, and ``{(pid, start time): CPU seconds}``
+    of its live strays (as :func:`strays` finds them), each with the children it waited
+    for; None elsewhere, or when ``root`` has ended. The strays' time is what a CPU-time
+    limit on ``root`` alone misses. A process that has ended counts no more (its time
+    goes to its parent's children, never counted for ``root``)."""
     if not CHEAP_PROCESS_TABLE:
         return None
-    cpu: dict[int, tuple[int, int]] = {}
+    cpu: dict[int, tuple[int, int, int]] = {}
     table = _process_table(cpu)
     if table is None or root not in cpu:
         return None
     tick = os.sysconf("SC_CLK_TCK")
-    others = sum(sum(cpu.get(pid, (0, 0))) for pid in strays(root, table=table) or ())
-    return cpu[root][0] / tick, others / tick
+    others = {}
+    for pid in strays(root, table=table) or ():
+        if pid in cpu:
+            own, waited, started = cpu[pid]
+            others[(pid, started)] = (own + waited) / tick
+    return cpu[root][0] / tick, others
 
 
 def stop_strays(root: int, group: bool = True, rounds: int = 50) -> int:
@@ -289,7 +296,9 @@ def process_users() -> dict[int, frozenset[int]]:
                 text = handle.read()
             state = text.split(b"\nState:", 1)[1].split()[0]
             ids = text.split(b"\nUid:", 1)[1].split(b"\n", 1)[0].split()
-        except (OSError, IndexError):
+            if state == b"Z" and int(text.split(b"\nThreads:", 1)[1].split()[0]) > 1:
+                state = b"R"  # a zombie leader whose threads live on
+        except (OSError, IndexError, ValueError):
             continue  # it ended while we looked
         if state not in (b"Z", b"X"):
             users[int(name)] = frozenset(int(i) for i in ids)
