@@ -824,7 +824,14 @@ class _Ahead:
 
     __slots__ = ("request", "started", "deadline", "cpu_s", "cpu_base")
 
-    def __init__(self, request: dict, started: float, deadline: float, cpu_s: float, cpu_base):
+    def __init__(
+        self,
+        request: dict,
+        started: float,
+        deadline: float,
+        cpu_s: float,
+        cpu_base: tuple[float, dict] | None,
+    ):
         self.request = request
         self.started = started
         self.deadline = deadline

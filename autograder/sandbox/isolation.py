@@ -174,7 +174,7 @@ def _process_table(cpu: dict[int, tuple[int, int, int]] | None = None):
             try:
                 fields = proc_stat(name).split(None, 3 if cpu is None else 20)
                 state = fields[0].decode("ascii")
-                if state == "Z" and int(b" ".join(fields[3:]).split(None, 15)[14]) > 1:
+                if state == "Z" and int(b" ".join(fields[3:]).split()[14]) > 1:
                     state = "R"  # num_threads: a zombie leader whose threads live on
                 table[int(name)] = (state, int(fields[1]), int(fields[2]))
                 if cpu is not None:
