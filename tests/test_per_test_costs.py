@@ -332,6 +332,39 @@ def test_a_request_sent_ahead_that_no_one_asks_for_is_dropped():
     assert answer["ok"] and answer["result"] == plain["result"]
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the tree watch is Linux's")
+def test_a_dropped_request_sent_ahead_is_watched_as_an_asked_one(tmp_path):
+    """A request sent ahead that no call asks for runs under the same watch: a process
+    its agent code started, spinning while the worker waits, is stopped at the request's
+    CPU limit, not at its clock's guard (here a minute)."""
+    import shutil
+    import time
+
+    folder = tmp_path / "spinner"
+    shutil.copytree(os.path.join(ROOT, "reference"), folder)
+    analysis = folder / "analysis.py"
+    text = analysis.read_text(encoding="utf-8")
+    spin = (
+        "def question3a():\n"
+        "    import os, time\n"
+        "    if os.fork() == 0:\n"
+        "        while True: pass\n"
+        "    time.sleep(120)\n"
+    )
+    analysis.write_text(text.replace("def question3a():\n", spin + "\n\ndef _old_3a():\n", 1))
+    first, second = _analysis_request("01-question3a.json"), _analysis_request("02-question3b.json")
+    with grader.Worker(str(folder)) as worker:
+        assert worker.call(second, timeout=60)["ok"]  # started, its hello read
+        if not worker.limits_cpu_time:
+            pytest.skip("this worker does not limit its CPU time")
+        worker.send_ahead(first, 60, cpu_s=0.5)
+        started = time.monotonic()
+        answer = worker.call(second, timeout=60)
+        took = time.monotonic() - started
+    assert answer["ok"], answer
+    assert took < 20, took  # the spinner's 0.5 s of CPU time, not the minute's guard
+
+
 def test_an_answer_that_came_in_time_counts_however_late_the_grader_looks():
     import time
 

@@ -542,20 +542,29 @@ class Worker:
 
     def _drop(self, sent: _Ahead) -> None:
         """Wait for the answer to a request sent ahead that no call asked for, and drop
-        it (stopping the test's strays); a worker that does not answer in time is
-        stopped."""
+        it (stopping the test's strays); a worker that does not answer in time, or whose
+        test's processes pass its CPU limit (the watch of :meth:`call`), is stopped."""
+        self._cpu_limit, self._cpu_base = sent.cpu_s, sent.cpu_base
+        self._tree_next = sent.started + TREE_WATCH_EVERY_S
         while True:
+            wait = max(0.0, sent.deadline - time.monotonic())
+            if self._cpu_base is not None:
+                wait = min(wait, TREE_WATCH_EVERY_S)
             try:
-                kind, message, came = self._responses.get(
-                    timeout=max(0.0, sent.deadline - time.monotonic())
-                )
+                kind, message, came = self._responses.get(timeout=wait)
             except queue.Empty:
-                self.stop()
-                return
+                if time.monotonic() >= sent.deadline:
+                    self.stop()
+                    return
+                if self._over_a_watch() is not None:  # it stopped the worker
+                    return
+                continue
             if came > sent.deadline or kind != "message" or not isinstance(message, dict):
                 self.stop()
                 return
             if "hello" in message or channel.is_progress(message):
+                if self._over_a_watch() is not None:
+                    return
                 continue
             self._end_of_test({})
             return
