@@ -10,31 +10,98 @@ from __future__ import annotations
 import json
 import os
 import re
+import threading
 
 from autograder import kinds, manifest, schema
 from autograder.errors import GraderError
 from autograder.paths import shown
 from autograder.records import field, record
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+EMPTY: dict[str, dict | None] = {}  # no file known valid (never changed)
+
 # Folders of a test folder that hold the published schemas and the generator's specs.
 NOT_QUESTIONS = ("schema", "specs")
 
 
-@record
 class TestCase:
-    id: str
-    path: str
-    kind: str
-    data: dict
-    points: float = 1.0
-    timeout_s: float | None = None
-    hidden: bool = False  # made at grading time; its messages never show expected values
+    """One test: its file's name (``id``), path, kind, document (``data``), points, time
+    limit, and whether it was made at grading time (``hidden``; its messages never show
+    expected values). A stored file that its folder's manifest records as validated,
+    with its kind, points and limit (:mod:`autograder.manifest`), is decoded when its
+    document is first read (:meth:`stored`): a grade decodes each test as it comes to
+    it, in its lane, not every file before the first test can start (design note 104).
+    Compares and shows like the framework's records (:mod:`autograder.records`)."""
+
+    __match_args__ = ("id", "path", "kind", "data", "points", "timeout_s", "hidden")
+    __hash__ = None  # type: ignore[assignment]  # compares by value, as a data class
+
+    def __init__(
+        self,
+        id: str,
+        path: str,
+        kind: str,
+        data: dict,
+        points: float = 1.0,
+        timeout_s: float | None = None,
+        hidden: bool = False,
+    ):
+        self.id = id
+        self.path = path
+        self.kind = kind
+        self._data = data
+        self._raw: bytes | None = None  # the file's bytes, until they are decoded
+        self.points = points
+        self.timeout_s = timeout_s
+        self.hidden = hidden
+
+    @classmethod
+    def stored(
+        cls, id: str, path: str, kind: str, raw: bytes, points: float, timeout_s: float | None
+    ) -> TestCase:
+        """A test whose document is the JSON ``raw``, decoded when first read (the caller
+        knows it valid, and its kind, points and limit, from the manifest)."""
+        test = cls(id, path, kind, {}, points, timeout_s)
+        test._raw = raw
+        return test
+
+    @property
+    def data(self) -> dict:
+        if self._raw is not None:
+            with _DECODING:  # lanes read their own tests; a report may read any
+                if self._raw is not None:
+                    self._data = _decoded(self._raw, self.path)
+                    self._raw = None
+        return self._data
+
+    @data.setter
+    def data(self, value: dict) -> None:
+        self._data, self._raw = value, None
 
     @property
     def description(self) -> str:
         if self.hidden:
             return "a hidden test made now from the reference"
         return self.data.get("description", "")
+
+    def _values(self) -> tuple:
+        return tuple(getattr(self, name) for name in self.__match_args__)
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        assert isinstance(other, TestCase)
+        return self._values() == other._values()
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{name}={getattr(self, name)!r}" for name in self.__match_args__)
+        return f"TestCase({shown})"
+
+
+_DECODING = threading.Lock()
 
 
 @record
@@ -67,25 +134,49 @@ def read_json(path: str):
 
 def _read(path: str):
     """``(document, digest)`` of the JSON file ``path``."""
+    raw, digest = _read_bytes(path)
+    return _decoded(raw, path), digest
+
+
+def _read_bytes(path: str) -> tuple[bytes, str]:
     try:
         with open(path, "rb") as handle:
             raw = handle.read()
-        return json.loads(raw.decode("utf-8")), manifest.digest(raw)
     except FileNotFoundError:
         raise GraderError("file not found", shown(path)) from None
+    except OSError as error:
+        raise GraderError(f"cannot read the file: {error}", shown(path)) from None
+    return raw, manifest.digest(raw)
+
+
+def _decoded(raw: bytes, path: str):
+    try:
+        return json.loads(raw.decode("utf-8"))
     except json.JSONDecodeError as error:
         raise GraderError(
             f"not valid JSON: {error.msg} at line {error.lineno}, column {error.colno}",
             shown(path),
         ) from None
-    except (OSError, UnicodeDecodeError) as error:
+    except UnicodeDecodeError as error:
         raise GraderError(f"cannot read the file: {error}", shown(path)) from None
 
 
-def load_test(path: str, known: frozenset[str] = frozenset()) -> TestCase:
+def load_test(path: str, known: Mapping[str, dict | None] = EMPTY) -> TestCase:
     """Read one test file; validate and check it unless its digest is in ``known`` (the
-    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`)."""
-    data, digest = _read(path)
+    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`). A known file
+    whose manifest records its kind, points and limit is decoded when first read."""
+    raw, digest = _read_bytes(path)
+    head = known.get(digest)
+    if head is not None:
+        return TestCase.stored(
+            os.path.basename(path),
+            path,
+            head["kind"],
+            raw,
+            float(head["points"]),
+            head["timeout_s"],
+        )
+    data = _decoded(raw, path)
     if digest not in known:
         where = shown(path)
         schema.validate(data, "test", where)
@@ -101,7 +192,7 @@ def load_test(path: str, known: frozenset[str] = frozenset()) -> TestCase:
     )
 
 
-def load_question(folder: str, known: frozenset[str] = frozenset()) -> Question:
+def load_question(folder: str, known: Mapping[str, dict | None] = EMPTY) -> Question:
     path = os.path.join(folder, "question.json")
     data, digest = _read(path)
     if digest not in known:
@@ -171,7 +262,7 @@ def discover(
                 f"{', '.join(by_id) or '(none)'}"
             )
         folders = [by_id[qid] for qid in by_id if qid in only]
-    known = frozenset() if revalidate else manifest.known(test_dir)
+    known = EMPTY if revalidate else manifest.known(test_dir)
     return [load_question(folder, known) for folder in folders]
 
 
@@ -186,7 +277,7 @@ def _known_id(name: str, ids) -> str:
 def single_test(path: str, test_dir: str | None = None) -> Question:
     """A question made of one test file given with ``-t`` (one point by default); not
     validated again when ``test_dir``'s manifest records its content."""
-    known = manifest.known(test_dir) if test_dir else frozenset()
+    known = manifest.known(test_dir) if test_dir else EMPTY
     test = load_test(os.path.abspath(path), known)
     return Question(
         id=os.path.splitext(os.path.basename(path))[0],

@@ -12,6 +12,11 @@ keeps its manifest), so a record is a property of the content, not of the path: 
 of the test folder (a Gradescope package, a handout) keeps its records. The manifest
 also records a digest of the published schemas; when they change, no record counts.
 A manifest that is missing, unreadable or stale costs time, never a wrong verdict.
+
+With each test file's digest the manifest keeps its head (kind, points, time limit):
+discovery builds a recorded file's test from it and decodes the file only when the test
+runs (design note 104); a record without a head, or with a malformed one, is decoded at
+discovery as before.
 """
 
 from __future__ import annotations
@@ -77,9 +82,8 @@ def schemas_digest() -> str:
     return _schemas_digest
 
 
-def _read(test_dir: str) -> dict[str, str]:
-    """The manifest's records ``{relative path: digest}``; empty when it is missing,
-    malformed or made against other schemas."""
+def _document(test_dir: str) -> dict:
+    """The manifest, when it is one made against today's schemas; else empty."""
     try:
         with open(os.path.join(test_dir, NAME), "rb") as handle:
             data = json.loads(handle.read().decode("utf-8"))
@@ -87,37 +91,97 @@ def _read(test_dir: str) -> dict[str, str]:
         return {}
     if not isinstance(data, dict) or data.get("schema") != FORMAT:
         return {}
-    files = data.get("files")
-    if data.get("schemas") != schemas_digest() or not isinstance(files, dict):
+    if data.get("schemas") != schemas_digest() or not isinstance(data.get("files"), dict):
         return {}
+    return data
+
+
+def _read(test_dir: str) -> dict[str, str]:
+    """The manifest's records ``{relative path: digest}``; empty when it is missing,
+    malformed or made against other schemas."""
+    return _files(_document(test_dir))
+
+
+def _files(document: dict) -> dict[str, str]:
+    files = document.get("files", {})
     return {path: value for path, value in files.items() if isinstance(value, str)}
 
 
-def known(test_dir: str) -> frozenset[str]:
-    """The digests of the files recorded as valid in ``test_dir``'s manifest."""
-    return frozenset(_read(test_dir).values())
+def head_of(document) -> dict | None:
+    """What discovery needs of a test file before its test runs (``kind``, ``points``,
+    ``timeout_s``, as the file has them), or None for a file that is not a test."""
+    if not isinstance(document, dict) or not isinstance(document.get("kind"), str):
+        return None
+    return {
+        "kind": document["kind"],
+        "points": document.get("points", 1.0),
+        "timeout_s": document.get("timeout_s"),
+    }
+
+
+def _good_head(head) -> bool:
+    if not isinstance(head, dict) or not isinstance(head.get("kind"), str):
+        return False
+    points, limit = head.get("points"), head.get("timeout_s")
+    number = (int, float)
+    return (
+        isinstance(points, number)
+        and not isinstance(points, bool)
+        and (limit is None or (isinstance(limit, number) and not isinstance(limit, bool)))
+    )
+
+
+def known(test_dir: str) -> dict[str, dict | None]:
+    """The digests of the files recorded as valid in ``test_dir``'s manifest, each with
+    its test's head (:func:`head_of`) where the manifest has one that is well formed
+    (discovery then decodes the file only when its test runs), else None."""
+    document = _document(test_dir)
+    heads = document.get("heads")
+    heads = heads if isinstance(heads, dict) else {}
+    found: dict[str, dict | None] = {}
+    for value in _files(document).values():
+        head = heads.get(value)
+        found[value] = head if _good_head(head) else None
+    return found
 
 
 def record(test_dir: str, paths) -> str:
     """Record the files ``paths`` (just validated) in ``test_dir``'s manifest, keeping
-    the records of other files that still have the recorded content. The manifest is
-    written only when its text changes. Returns its path."""
+    the records of other files that still have the recorded content, with each test
+    file's head. The manifest is written only when its text changes. Returns its path."""
     records = {}
+    contents = {}
     for relative, value in _read(test_dir).items():
         try:
             with open(os.path.join(test_dir, relative), "rb") as handle:
-                if digest(handle.read()) == value:
-                    records[relative] = value
+                raw = handle.read()
         except OSError:
-            pass
+            continue
+        if digest(raw) == value:
+            records[relative], contents[value] = value, raw
     for path in paths:
         relative = os.path.relpath(path, test_dir).replace(os.sep, "/")
         with open(path, "rb") as handle:
-            records[relative] = digest(handle.read())
+            raw = handle.read()
+        records[relative] = digest(raw)
+        contents[records[relative]] = raw
+    heads = {}
+    for value, raw in contents.items():
+        try:
+            head = head_of(json.loads(raw.decode("utf-8")))
+        except ValueError:
+            head = None
+        if head is not None:
+            heads[value] = head
     from autograder import discovery, jsonfmt
 
     ordered = dict(sorted(records.items(), key=lambda item: discovery.natural_key(item[0])))
-    document = {"schema": FORMAT, "schemas": schemas_digest(), "files": ordered}
+    document = {
+        "schema": FORMAT,
+        "schemas": schemas_digest(),
+        "files": ordered,
+        "heads": dict(sorted(heads.items())),
+    }
     target = os.path.join(test_dir, NAME)
     text = jsonfmt.dumps(document)
     try:

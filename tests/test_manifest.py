@@ -35,6 +35,52 @@ def test_the_stored_manifest_records_every_stored_test_file():
         f"test files changed since the manifest was written: {', '.join(stale)}; "
         "run `python -m autograder verify` (it records them in test_cases/validated.json)"
     )
+    tests = [path for path in every_stored_file() if not path.endswith("question.json")]
+    headless = [
+        os.path.relpath(path, TEST_CASES)
+        for path in tests
+        if known[manifest.digest(open(path, "rb").read())] is None  # noqa: SIM115
+    ]
+    assert not headless, f"no head recorded (run `python -m autograder verify`): {headless}"
+
+
+def test_a_recorded_test_is_decoded_when_first_read_and_is_the_file_it_was(tmp_path, monkeypatch):
+    test_dir = copy_of(tmp_path, "q1", "q6")
+    manifest.record(test_dir, every_stored_file(test_dir))
+    decoded = []
+    plain = discovery._decoded
+    monkeypatch.setattr(
+        discovery, "_decoded", lambda raw, path: decoded.append(path) or plain(raw, path)
+    )
+    questions = discovery.discover(test_dir)
+    assert sorted(os.path.basename(path) for path in decoded) == ["question.json"] * 2
+    test = questions[1].tests[4]
+    with open(test.path, encoding="utf-8") as handle:
+        stored = json.load(handle)
+    assert (test.kind, test.points, test.timeout_s) == (
+        stored["kind"], float(stored.get("points", 1.0)), stored.get("timeout_s")
+    )  # fmt: skip
+    assert test.data == stored and decoded[-1] == test.path
+    assert test.data is test.data and len(decoded) == 3  # decoded once
+    monkeypatch.setattr(discovery, "_decoded", plain)
+    assert questions == discovery.discover(test_dir, revalidate=True)
+
+
+def test_a_malformed_head_costs_a_decoding_at_discovery_never_a_wrong_test(tmp_path, counted):
+    test_dir = copy_of(tmp_path, "q1")
+    target = manifest.record(test_dir, every_stored_file(test_dir))
+    with open(target, encoding="utf-8") as handle:
+        document = json.load(handle)
+    first = document["files"]["q1/01-tiny-column.json"]
+    bad = [{"kind": 3}, {"kind": "value_iteration", "points": "1"}, {"points": 1}, [], None]
+    for head in bad:
+        document["heads"][first] = head
+        with open(target, "w", encoding="utf-8") as handle:
+            json.dump(document, handle)
+        assert manifest.known(test_dir)[first] is None
+        test = discovery.discover(test_dir)[0].tests[0]
+        assert test.kind == "value_iteration" and test._raw is None  # decoded now
+    assert counted == []  # recorded as valid all the same: not validated again
 
 
 @pytest.fixture
@@ -116,7 +162,7 @@ def test_a_manifest_made_against_other_schemas_counts_for_nothing(tmp_path, coun
     document["schemas"] = "0" * 64
     with open(target, "w", encoding="utf-8") as handle:
         json.dump(document, handle)
-    assert manifest.known(test_dir) == frozenset()
+    assert manifest.known(test_dir) == {}
     discovery.discover(test_dir)
     assert counted.count("check") == 6
 
@@ -142,5 +188,5 @@ def test_a_malformed_manifest_is_ignored(tmp_path):
     test_dir = copy_of(tmp_path, "q1")
     for text in ("{", "[]", '{"schema": "rlgrade.validated/1"}', "\xff"):
         (tmp_path / manifest.NAME).write_text(text, encoding="latin-1")
-        assert manifest.known(test_dir) == frozenset()
+        assert manifest.known(test_dir) == {}
         assert len(discovery.discover(test_dir)[0].tests) == 6
