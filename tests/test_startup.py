@@ -130,6 +130,18 @@ def test_the_worker_loads_no_dataclasses_typing_or_inspect_for_a_gridworld_test(
     assert not loaded & set(HEAVY_AT_START), sorted(loaded & set(HEAVY_AT_START))
 
 
+def test_the_worker_loads_no_dataclasses_typing_or_inspect_for_a_pacman_test():
+    loaded = modules_after(
+        "from autograder.sandbox import child\n"
+        "from autograder import kinds\n"
+        "for name in ('pacman_replay', 'pacman_live', 'analysis_policy'):\n"
+        "    kinds.get(name)\n"
+    )
+    assert "environments.pacman.play" in loaded
+    heavy = set(HEAVY_AT_START) - {"numpy"}  # the feature extractors' own import
+    assert not loaded & heavy, sorted(loaded & heavy)
+
+
 def test_the_contract_of_the_kinds_is_still_at_its_old_address():
     from autograder import kinds
     from autograder.kinds._contract import TestKind

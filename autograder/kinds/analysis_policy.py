@@ -18,7 +18,6 @@ every one.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import numbers
 
@@ -64,6 +63,8 @@ def answer_schema() -> dict:
 
 
 def digest(answer: str) -> str:
+    import hashlib  # the grader's alone: the worker never loads it for this kind
+
     return hashlib.sha256(" ".join(answer.upper().split()).encode()).hexdigest()
 
 

@@ -82,20 +82,20 @@ def work(payload: dict, ctx) -> dict:
         return _pacman.make_agent(ctx, cls, payload["agent"], 0)
 
     agent, done, outputs = fresh(), 0, []
+    # The call's note (with the board's text) is made only when an error reads it.
+    doing = _common.Doing(
+        "calling update(state {0}, {1!r}, state {2}, {3!r}) (update {4}); state {0}:\n{5}\n"
+    )
     for after in payload["after"]:
         if after < done:  # checkpoints out of order: start a fresh agent
             agent, done = fresh(), 0
         for index in range(done, after):
             first, action, second, reward = transitions[index]
-            ctx.call(
-                f"calling update(state {first}, {action!r}, state {second}, {reward!r}) "
-                f"(update {index + 1}); state {first}:\n{states[first]}\n",
-                agent.update,
-                states[first],
-                action,
-                states[second],
-                reward,
-            )
+            update = agent.update
+            doing.args = (first, action, second, reward, index + 1, states[first])
+            ctx.doing = doing
+            update(states[first], action, states[second], reward)
+            ctx.doing = None
         done = after
         weights = ctx.call("calling getWeights()", agent.getWeights)
         outputs.append({"weights": _common.read_weights(weights)})

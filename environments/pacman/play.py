@@ -14,21 +14,41 @@ the game, the move, the agent, the method, the state and the legal actions.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from environments.pacman import engine
 
 
-@dataclass
 class GameResult:
     """How one game ended: ``score``, ``win``, ``moves`` (Pac-Man's), ``training``;
-    ``history`` (when recorded) the states from the start, one per turn."""
+    ``history`` (when recorded) the states from the start, one per turn. A plain class:
+    :mod:`dataclasses` would cost every Pac-Man worker its imports (``inspect``, ``ast``,
+    ``dis``, ``tokenize``), about 8 ms before its first game."""
 
-    score: int
-    win: bool
-    moves: int
-    training: bool = False
-    history: list = field(default_factory=list)
+    __slots__ = ("score", "win", "moves", "training", "history")
+    __match_args__ = __slots__
+
+    def __init__(self, score: int, win: bool, moves: int, training: bool = False, history=None):
+        self.score = score
+        self.win = win
+        self.moves = moves
+        self.training = training
+        self.history: list = [] if history is None else history
+
+    def _values(self) -> tuple:
+        return (self.score, self.win, self.moves, self.training, self.history)
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        assert isinstance(other, GameResult)
+        return self._values() == other._values()
+
+    __hash__ = None  # type: ignore[assignment]  # compares by value
+
+    def __repr__(self) -> str:
+        shown = ", ".join(
+            f"{name}={value!r}" for name, value in zip(self.__slots__, self._values())
+        )
+        return f"GameResult({shown})"
 
 
 class AgentError(Exception):
