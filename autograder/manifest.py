@@ -120,14 +120,27 @@ def head_of(document) -> dict | None:
 
 
 def _good_head(head) -> bool:
-    if not isinstance(head, dict) or not isinstance(head.get("kind"), str):
+    """Whether ``head`` is one :func:`head_of` could have made: exactly its three keys, a
+    kind the framework has, points and a limit that are finite numbers (a limit above
+    zero, or none). A head that is not is no head (the file is decoded at discovery)."""
+    if not isinstance(head, dict) or set(head) != {"kind", "points", "timeout_s"}:
         return False
-    points, limit = head.get("points"), head.get("timeout_s")
-    number = (int, float)
+    from autograder.kinds import KINDS  # the registry's names: no kind module loaded
+
+    points, limit = head["points"], head["timeout_s"]
     return (
-        isinstance(points, number)
-        and not isinstance(points, bool)
-        and (limit is None or (isinstance(limit, number) and not isinstance(limit, bool)))
+        head["kind"] in KINDS
+        and _finite(points)
+        and points >= 0
+        and (limit is None or (_finite(limit) and limit > 0))
+    )
+
+
+def _finite(value) -> bool:
+    return (
+        isinstance(value, (int, float))
+        and not isinstance(value, bool)
+        and value - value == 0  # not inf or nan
     )
 
 

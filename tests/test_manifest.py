@@ -12,7 +12,7 @@ import pytest
 from autograder import discovery, kinds, manifest, schema
 from autograder.errors import GraderError
 
-from .conftest import ROOT
+from .conftest import ROOT, run_cli
 
 TEST_CASES = os.path.join(ROOT, "test_cases")
 
@@ -72,7 +72,17 @@ def test_a_malformed_head_costs_a_decoding_at_discovery_never_a_wrong_test(tmp_p
     with open(target, encoding="utf-8") as handle:
         document = json.load(handle)
     first = document["files"]["q1/01-tiny-column.json"]
-    bad = [{"kind": 3}, {"kind": "value_iteration", "points": "1"}, {"points": 1}, [], None]
+    limit = {"timeout_s": 2}
+    bad = [
+        *({"kind": 3, "points": 1, **limit}, {"kind": "value_iteration", "points": "1", **limit}),
+        *({"points": 1, **limit}, [], None, {"kind": "value_iteration", "points": 1}),
+        *({"kind": "value_iteratio", "points": 1, **limit}, {"kind": "value_iteration", **limit}),
+        {"kind": "value_iteration", "points": float("inf"), **limit},
+        {"kind": "value_iteration", "points": -1, **limit},
+        {"kind": "value_iteration", "points": 1, "timeout_s": 0},
+        {"kind": "value_iteration", "points": 1, "timeout_s": float("nan")},
+        {"kind": "value_iteration", "points": 1, "extra": 1, **limit},
+    ]
     for head in bad:
         document["heads"][first] = head
         with open(target, "w", encoding="utf-8") as handle:
@@ -190,3 +200,26 @@ def test_a_malformed_manifest_is_ignored(tmp_path):
         (tmp_path / manifest.NAME).write_text(text, encoding="latin-1")
         assert manifest.known(test_dir) == {}
         assert len(discovery.discover(test_dir)[0].tests) == 6
+
+
+def test_a_head_that_is_not_the_files_stops_the_grade_naming_the_file(tmp_path):
+    """A well-formed head that says other than its file (a manifest edited by hand)
+    never grades: reading the test's data refuses it, naming the file, and a grade of it
+    is a grader error (exit 2), not a score."""
+    test_dir = copy_of(tmp_path, "q1")
+    target = manifest.record(test_dir, every_stored_file(test_dir))
+    with open(target, encoding="utf-8") as handle:
+        document = json.load(handle)
+    first = document["files"]["q1/01-tiny-column.json"]
+    document["heads"][first] = dict(document["heads"][first], points=5)
+    with open(target, "w", encoding="utf-8") as handle:
+        json.dump(document, handle)
+    test = discovery.discover(test_dir)[0].tests[0]
+    assert test.points == 5.0  # the head's word, until the file is read
+    with pytest.raises(GraderError) as raised:
+        test.data  # noqa: B018
+    assert raised.value.path.endswith("01-tiny-column.json")
+    assert "verify" in str(raised.value)
+    done = run_cli("--student-dir", os.path.join(ROOT, "reference"), "--test-dir", test_dir)
+    assert done.returncode == 2, done.stdout[-500:] + done.stderr[-500:]
+    assert "01-tiny-column.json" in done.stderr and "records another kind" in done.stderr

@@ -94,6 +94,24 @@ def test_an_agent_that_raises_in_final_is_told_where(tmp_path):
     assert "final" in message and "Score:" in message
 
 
+def test_an_update_that_breaks_its_state_and_raises_is_told_where(tmp_path):
+    """The replay's note of the failing update shows the board as the file records it,
+    made when the error is told: agent code that broke the GameState it was given
+    (then raised) gets its own error and the update named, not a dead worker."""
+    update = "    def update(self, state, action, nextState, reward):\n"
+    broken = update + (
+        "        if self.weights:\n"
+        "            state._agents = None\n"
+        "            raise ValueError('broke it')\n"
+    )
+    folder = reference_with(tmp_path, update, broken)
+    test = os.path.join(ROOT, "test_cases", "q16", "01-replay-smallGrid.json")
+    report = report_of(run_cli("--student-dir", folder, "-t", test, "--json", "-"))
+    message = report["questions"][0]["tests"][0]["message"]
+    assert "ValueError: broke it (while calling update(state " in message, message
+    assert "(update 2); state " in message and "%" in message  # the board's walls
+
+
 def stored(question, name):
     (found,) = discovery.discover(os.path.join(ROOT, "test_cases"), [question])
     return next(t for t in found.tests if t.id == name)

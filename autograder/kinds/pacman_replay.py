@@ -72,6 +72,27 @@ def payload(data: dict) -> dict:
     return {**_common.replay_payload(data), "states": data["states"]}
 
 
+class _BoardText:
+    """The board of the file's state ``index``, as the payload records it, when an
+    error's message reads it: never the GameState agent code was given (it may have
+    changed that object, or broken it)."""
+
+    __slots__ = ("payload", "index")
+
+    def __init__(self, payload: dict):
+        self.payload = payload
+        self.index = 0
+
+    def __str__(self) -> str:
+        environment = self.payload["environment"]
+        state = engine.state_from_record(
+            self.payload["states"][self.index],
+            _pacman.board_of(environment),
+            _pacman.num_ghosts(environment),
+        )
+        return str(state)
+
+
 def work(payload: dict, ctx) -> dict:
     random.seed(payload["seed"])
     cls = _common.load_agent_class(ctx, payload["agent"]["class"])
@@ -86,13 +107,15 @@ def work(payload: dict, ctx) -> dict:
     doing = _common.Doing(
         "calling update(state {0}, {1!r}, state {2}, {3!r}) (update {4}); state {0}:\n{5}\n"
     )
+    board = _BoardText(payload)
     for after in payload["after"]:
         if after < done:  # checkpoints out of order: start a fresh agent
             agent, done = fresh(), 0
         for index in range(done, after):
             first, action, second, reward = transitions[index]
             update = agent.update
-            doing.args = (first, action, second, reward, index + 1, states[first])
+            board.index = first
+            doing.args = (first, action, second, reward, index + 1, board)
             ctx.doing = doing
             update(states[first], action, states[second], reward)
             ctx.doing = None

@@ -523,7 +523,7 @@ def _describe_error(error: BaseException, context: Context) -> dict:
     chooses exception texts, exit codes, class names and source lines)."""
     from environments.classic import util
 
-    during = _bounded(context.doing or "", 300)
+    during = _note_text(context.doing)
     if isinstance(error, StudentError):
         return {"class": _bounded(error.error_class, 40), "message": _bounded(str(error), 2000)}
     if isinstance(error, util.NotDefinedError):
@@ -556,6 +556,15 @@ def _describe_error(error: BaseException, context: Context) -> dict:
 def _bounded(text: str, limit: int) -> str:
     text = str(text)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _note_text(doing) -> str:
+    """The note of the call that failed (a text, or a ``Doing`` made now), bounded; a
+    note that cannot be made (agent code broke what it names) is said to be so."""
+    try:
+        return _bounded(doing or "", 300)
+    except Exception:
+        return "a call whose note could not be made (agent code changed what it names)"
 
 
 def _safe_str(error) -> str:
