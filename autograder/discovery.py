@@ -78,22 +78,22 @@ class TestCase:
                     self._data, self._raw = data, None
         return self._data
 
+    @data.setter
+    def data(self, value: dict) -> None:
+        self._data, self._raw = value, None
+
     def _check_head(self, data) -> None:
         """The file says what its manifest's head said (a manifest edited by hand may
         not): else a GraderError naming the file, before anything is graded with it."""
         head = manifest.head_of(data)
         told = (self.kind, self.points, self.timeout_s)
-        if head is None or (head["kind"], float(head["points"]), head["timeout_s"]) != told:
+        if head is None or (head["kind"], head["points"], head["timeout_s"]) != told:
             raise GraderError(
                 f"the manifest ({manifest.NAME}) records another kind, points or time limit "
                 "for this file than it has; run `python -m autograder verify` to record "
                 "the test files again",
                 shown(self.path),
             )
-
-    @data.setter
-    def data(self, value: dict) -> None:
-        self._data, self._raw = value, None
 
     @property
     def description(self) -> str:
