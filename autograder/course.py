@@ -234,13 +234,15 @@ class Course:
         return total
 
     def _kinds(self, test_dir: str, present) -> set[str]:
-        from autograder import discovery
+        from autograder import discovery, manifest
 
+        known = manifest.known(test_dir)  # files recorded as valid: not validated again
         kinds = set()
         for entry in self.entries:
             if entry.source not in present:
                 continue
-            for test in discovery.load_question(os.path.join(test_dir, entry.source)).tests:
+            folder = os.path.join(test_dir, entry.source)
+            for test in discovery.load_question(folder, known).tests:
                 kinds.add(test.kind)
         return kinds
 
@@ -257,7 +259,7 @@ class Course:
         named in ``only``, by the course's numbers in any case), each renamed, its points,
         scoring and dependencies the course's; ``question.origin`` is the question as
         its folder has it, ``question.source`` the folder."""
-        from autograder import discovery
+        from autograder import discovery, manifest
 
         self.check(test_dir)
         entries = self.entries
@@ -273,9 +275,10 @@ class Course:
                 picked.append(entry.id)
             entries = [entry for entry in self.entries if entry.id in picked]
         renumber = self._renumbering()
+        known = manifest.known(test_dir)  # as discovery.discover reads the folder
         result = []
         for entry in entries:
-            original = discovery.load_question(os.path.join(test_dir, entry.source))
+            original = discovery.load_question(os.path.join(test_dir, entry.source), known)
             result.append(self.apply(entry, original, renumber))
         return result
 

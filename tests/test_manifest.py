@@ -223,3 +223,28 @@ def test_a_head_that_is_not_the_files_stops_the_grade_naming_the_file(tmp_path):
     done = run_cli("--student-dir", os.path.join(ROOT, "reference"), "--test-dir", test_dir)
     assert done.returncode == 2, done.stdout[-500:] + done.stderr[-500:]
     assert "01-tiny-column.json" in done.stderr and "records another kind" in done.stderr
+
+
+def test_a_course_reads_recorded_files_without_validating_them(tmp_path, counted):
+    """A grade that follows a course file reads the test folder as discovery does: what
+    the manifest records is not validated again (nor decoded before its test runs)."""
+    from autograder import course
+
+    test_dir = copy_of(tmp_path / "tests", "q1", "q6")
+    manifest.record(test_dir, every_stored_file(test_dir))
+    path = tmp_path / "course.json"
+    path.write_text(
+        json.dumps(
+            {
+                "schema": course.SCHEMA,
+                "title": "two questions",
+                "questions": [{"id": "Q1", "question": "q6"}, {"id": "Q2", "question": "q1"}],
+            }
+        ),
+        encoding="utf-8",
+    )
+    counted.clear()
+    questions = course.load(str(path)).questions(test_dir)
+    assert [(q.id, len(q.tests)) for q in questions] == [("Q1", 6), ("Q2", 6)]
+    assert "test" not in counted and "check" not in counted
+    assert all(test._raw is not None for q in questions for test in q.tests)
