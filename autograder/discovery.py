@@ -71,7 +71,7 @@ class TestCase:
     @property
     def data(self) -> dict:
         if self._raw is not None:
-            with _DECODING:  # lanes read their own tests; a report may read any
+            with _DECODING:  # a lane, the prefetch (:func:`prefetch`) or a report
                 if self._raw is not None:
                     data = _decoded(self._raw, self.path)
                     self._check_head(data)
@@ -116,6 +116,23 @@ class TestCase:
 
 
 _DECODING = threading.Lock()
+
+
+def prefetch(questions) -> None:
+    """Decode the tests of ``questions`` not decoded yet, in their order, in a thread of
+    their own: while a grade's workers start, the grader has nothing else to do, and a
+    lane that comes to a test first decodes it itself."""
+
+    def decode() -> None:
+        for question in questions:
+            for test in question.tests:
+                try:
+                    test.data  # noqa: B018
+                except GraderError:
+                    return  # told when the test itself reads it
+
+    if any(test._raw is not None for question in questions for test in question.tests):
+        threading.Thread(target=decode, daemon=True, name="rlgrade-prefetch").start()
 
 
 @record

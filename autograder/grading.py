@@ -13,7 +13,7 @@ from __future__ import annotations
 import threading
 import time
 
-from autograder import kinds, schema
+from autograder import discovery, kinds, schema
 from autograder.budgets import DEFAULT_TIMEOUT_S, RunBudget, short_limit, wall_limit
 from autograder.discovery import Question, TestCase
 from autograder.records import field, record
@@ -484,6 +484,7 @@ def grade(
     worker last reported, checked, or None). ``worker``: a :class:`Worker` already started
     (:meth:`Worker.start`), which the run closes."""
     started = time.perf_counter()
+    discovery.prefetch(questions)  # the stored tests decoded while the workers start
     budget = None
     if options.total_timeout_s is not None:
         budget = RunBudget(options.total_timeout_s, options.started)
