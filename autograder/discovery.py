@@ -32,8 +32,9 @@ class TestCase:
     limit, and whether it was made at grading time (``hidden``; its messages never show
     expected values). A stored file that its folder's manifest records as validated,
     with its kind, points and limit (:mod:`autograder.manifest`), is decoded when its
-    document is first read (:meth:`stored`): a grade decodes each test as it comes to
-    it, in its lane, not every file before the first test can start (design note 104).
+    document is first read (:meth:`stored`): a grade decodes its tests while its
+    workers start (:func:`prefetch`), not every file before the first can start
+    (design note 104).
     Compares and shows like the framework's records (:mod:`autograder.records`)."""
 
     __match_args__ = ("id", "path", "kind", "data", "points", "timeout_s", "hidden")
