@@ -119,10 +119,11 @@ class TestCase:
 _DECODING = threading.Lock()
 
 
-def prefetch(questions) -> None:
+def prefetch(questions) -> threading.Thread | None:
     """Decode the tests of ``questions`` not decoded yet, in their order, in a thread of
-    their own: while a grade's workers start, the grader has nothing else to do, and a
-    lane that comes to a test first decodes it itself."""
+    their own (returned; None when there is nothing to decode): while a grade's workers
+    start, the grader has nothing else to do, and a lane that comes to a test first
+    decodes it itself."""
 
     def decode() -> None:
         for question in questions:
@@ -132,8 +133,11 @@ def prefetch(questions) -> None:
                 except GraderError:
                     return  # told when the test itself reads it
 
-    if any(test._raw is not None for question in questions for test in question.tests):
-        threading.Thread(target=decode, daemon=True, name="rlgrade-prefetch").start()
+    if not any(test._raw is not None for question in questions for test in question.tests):
+        return None
+    thread = threading.Thread(target=decode, daemon=True, name="rlgrade-prefetch")
+    thread.start()
+    return thread
 
 
 @record

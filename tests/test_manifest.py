@@ -248,3 +248,26 @@ def test_a_course_reads_recorded_files_without_validating_them(tmp_path, counted
     assert [(q.id, len(q.tests)) for q in questions] == [("Q1", 6), ("Q2", 6)]
     assert "test" not in counted and "check" not in counted
     assert all(test._raw is not None for q in questions for test in q.tests)
+
+
+def test_the_prefetch_decodes_every_recorded_test_and_stops_at_one_it_cannot(tmp_path):
+    """``discovery.prefetch`` decodes, in a thread of its own, the tests a grade will
+    read; a file its head misdescribes stops it there, unraised (the test tells it)."""
+    test_dir = copy_of(tmp_path, "q1", "q6")
+    target = manifest.record(test_dir, every_stored_file(test_dir))
+    questions = discovery.discover(test_dir)
+    discovery.prefetch(questions).join(60)
+    assert all(test._raw is None for q in questions for test in q.tests)
+    assert discovery.prefetch(questions) is None  # nothing left to decode
+    with open(target, encoding="utf-8") as handle:
+        document = json.load(handle)
+    lying = document["files"]["q6/02-tiny-column.json"]
+    document["heads"][lying] = dict(document["heads"][lying], points=5)
+    with open(target, "w", encoding="utf-8") as handle:
+        json.dump(document, handle)
+    questions = discovery.discover(test_dir)
+    discovery.prefetch(questions).join(60)
+    decoded = [test._raw is None for q in questions for test in q.tests]
+    assert decoded == [True] * 7 + [False] * 5  # q1's six, q6's first; then it stopped
+    with pytest.raises(GraderError):
+        questions[1].tests[1].data  # noqa: B018
