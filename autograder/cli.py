@@ -299,7 +299,10 @@ def _gradescope_error(path: str, reason: str) -> None:
         "tests": [],
         "output": f"The autograder could not grade this submission: {reason}",
     }
-    write_text(path, json.dumps(results, indent=2) + "\n")
+    try:
+        write_text(path, json.dumps(results, indent=2) + "\n")
+    except OSError:
+        pass  # the path itself is what went wrong: the error on stderr says so
 
 
 def _peek_test_dir(argv):
@@ -389,7 +392,58 @@ def _selected(args) -> list[str] | None:
     return [part for value in args.question for part in value.split(",") if part]
 
 
+REPORT_FLAGS = ("json", "junit", "html", "markdown", "gradescope")
+
+
+def check_report_path(flag: str, path: str) -> None:
+    """GraderError unless a report can be written at ``path`` (the value of ``flag``):
+    said before grading, not after it, when the report would be lost."""
+    target = os.path.abspath(path)
+    folder = os.path.dirname(target)
+    if os.path.isdir(target):
+        raise GraderError(f"{flag} names a folder; give the path of a file to write", path)
+    if not os.path.isdir(folder):
+        raise GraderError(f"{flag}: the folder {shown(folder)} does not exist", path)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise GraderError(f"{flag}: this user cannot write in the folder {shown(folder)}", path)
+
+
+def _write_reports(args, result, course, questions) -> None:
+    from autograder import report
+
+    def written(flag: str, path: str, write) -> None:
+        try:
+            write()
+        except OSError as error:  # the disk filled up, the folder went away meanwhile
+            raise GraderError(
+                f"--{flag}: the report could not be written ({error.strerror or error})", path
+            ) from None
+
+    if args.json:
+        written("json", args.json, lambda: report.write_json(result, args.json))
+    if args.junit:
+        written("junit", args.junit, lambda: report.write_junit(result, args.junit))
+    if args.html:
+        from autograder import writeup
+
+        if course is None:
+            pages = writeup.html_fragments(args.test_dir or TEST_DIR, [q.id for q in questions])
+        else:
+            pages = course.writeups_html(args.test_dir or TEST_DIR, questions)
+        written("html", args.html, lambda: report.write_html(result, args.html, writeups=pages))
+    if args.markdown:
+        written("markdown", args.markdown, lambda: report.write_markdown(result, args.markdown))
+    if args.gradescope:
+        written(
+            "gradescope", args.gradescope, lambda: report.write_gradescope(result, args.gradescope)
+        )
+
+
 def _grade(args, started: float | None = None) -> int:
+    for flag in REPORT_FLAGS:
+        path = getattr(args, flag, None)
+        if path and path != "-":
+            check_report_path(f"--{flag}", path)
     student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
@@ -455,22 +509,7 @@ def _grade_with(worker, limits: Limits, args, student_dir: str, started: float |
     result = grading.grade(questions, options, observer=text, worker=worker)
     result.course = course
     text.total(result)
-    if args.json:
-        report.write_json(result, args.json)
-    if args.junit:
-        report.write_junit(result, args.junit)
-    if args.html:
-        from autograder import writeup
-
-        if course is None:
-            pages = writeup.html_fragments(args.test_dir or TEST_DIR, [q.id for q in questions])
-        else:
-            pages = course.writeups_html(args.test_dir or TEST_DIR, questions)
-        report.write_html(result, args.html, writeups=pages)
-    if args.markdown:
-        report.write_markdown(result, args.markdown)
-    if args.gradescope:
-        report.write_gradescope(result, args.gradescope)
+    _write_reports(args, result, course, questions)
     if result.not_graded:
         print(f"rlgrade: {result.not_graded_note()}", file=sys.stderr)
         return EXIT_ERROR

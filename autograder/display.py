@@ -13,10 +13,11 @@ def show_state(state) -> str:
     return repr(state) if isinstance(state, tuple) else str(state)
 
 
-def describe_output(value) -> str:
-    """How a decoded output reads in a message."""
+def describe_output(value, expected: str = "a number") -> str:
+    """How a decoded output reads in a message (``expected``: what it should have been,
+    said of an object of another type)."""
     if isinstance(value, dict) and "__type__" in value:
-        return f"{value['repr']} (a {value['__type__']}, not a number)"
+        return f"{value['repr']} (a {value['__type__']}, not {expected})"
     if isinstance(value, dict) and "__nonfinite__" in value:
         return value["__nonfinite__"]
     if isinstance(value, float):

@@ -33,8 +33,25 @@ class WorkerStartError(GraderError):
 class StudentError(Exception):
     """A problem with agent code that a kind's ``work`` function finds in the worker (a
     missing class, a wrong action), as opposed to an exception agent code raised.
-    ``error_class`` names it in the response (``missing_class``, ``wrong_action``)."""
+    ``error_class`` names it in the response (``missing_class``, ``wrong_action``): one of
+    :data:`STUDENT_ERROR_CLASSES`. Agent code can raise this class too, with any text;
+    the worker reports one whose class is not among those as an ordinary exception."""
 
     def __init__(self, error_class: str, message: str):
         self.error_class = error_class
         super().__init__(message)
+
+
+# What the framework's own StudentErrors are called (tests/test_hostile.py checks that
+# the source raises no other): never "framework", which only the framework's own failures
+# may claim.
+STUDENT_ERROR_CLASSES = frozenset(
+    {
+        "file_not_found",
+        "import_timeout",
+        "missing_class",
+        "missing_function",
+        "syntax_error",
+        "wrong_action",
+    }
+)

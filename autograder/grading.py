@@ -172,6 +172,8 @@ class Session:
         response = self.worker.call(
             request, wall, cpu_s=limit, on_progress=self._progress_of(test), ahead=self._ahead(test)
         )
+        if _claims_framework(response) and getattr(self.worker, "suspect", False):
+            response = self._fault_confirmed(test, request, wall, limit, response)
         error = response.get("error") if not response.get("ok") else None
         if isinstance(error, dict) and error.get("class") in OUT_OF_TIME:
             if capped:
@@ -186,6 +188,25 @@ class Session:
                         "earlier test of this question ran out of time"
                     )
         return self.accept(test, response)
+
+    def _fault_confirmed(self, test, request: dict, wall: float, limit: float, claim: dict):
+        """The answer to ``request`` from a new worker, when the last one said that the
+        framework failed after agent code may have run in it (a request before, or an
+        agent file loading): agent code can change anything in its process, that claim
+        included (a module it patched in an earlier test, an error class it made up).
+        A new worker tells a fault of the framework before the request's first agent
+        file loads; a claim it makes later is the agent's, a failure like any other."""
+        self.worker.stop()
+        again = self.worker.call(request, wall, cpu_s=limit, on_progress=self._progress_of(test))
+        if not _claims_framework(again) or not getattr(self.worker, "suspect", False):
+            return again
+        said = bounded((claim.get("error") or {}).get("message") or "", 300)
+        return _error_response(
+            "exception",
+            "your agent's process said that the grader's own code failed, but only after "
+            "your code had run in it, and again in a new process: agent code that changes "
+            f"the modules or classes the grader uses causes this ({said})",
+        )
 
     def _ahead(self, test: TestCase):
         """What sends the following test's first request ahead (every kind's ``grade``
@@ -314,6 +335,11 @@ def reference_outcome(kind, data: dict, run) -> Outcome:
         return kind.grade(test, _ReferenceSession(run))
     except TestFailed as failure:
         return Outcome(False, failure.message)
+
+
+def _claims_framework(response) -> bool:
+    error = response.get("error") if isinstance(response, dict) else None
+    return isinstance(error, dict) and error.get("class") == "framework"
 
 
 def _error_response(error_class: str, message: str) -> dict:

@@ -424,7 +424,7 @@ def _markdown_cell(text: str) -> str:
     words included) can close the table, start markup or run HTML."""
     import html
 
-    line = (text.splitlines() or [""])[0]
+    line = printable((text.splitlines() or [""])[0])  # control characters as escapes
     if len(line) > MARKDOWN_MESSAGE_CHARS:
         line = line[:MARKDOWN_MESSAGE_CHARS] + "..."
     line = html.escape(line, quote=False)

@@ -193,7 +193,8 @@ def grade(test, session) -> Outcome:
     if velocity is None:
         return Outcome(
             False,
-            f"the agent chose {describe_output(bad)}, which is not a legal action of the crawler",
+            f"the agent chose {describe_output(bad, 'a string')}, which is not a legal action "
+            "of the crawler",
         )
     speed = -velocity if backwards else velocity
     # The grader's own measurement, for a course's leaderboard (autograder.course).

@@ -114,10 +114,19 @@ def work(payload: dict, ctx) -> dict:
             ctx.doing = doing
             action = method(state)
             ctx.doing = None
-            key = action if isinstance(action, str) else describe_output(action)
+            key = action if isinstance(action, str) else _not_an_action_name(action)
             tally[key] = tally.get(key, 0) + 1
         counts.append([shown, tally])
     return {"counts": counts, "greedy": greedy}
+
+
+def _not_an_action_name(action) -> str:
+    """A tally's key for an action that is not a string: one that no action's name can
+    be, whatever the object's repr says (a repr of "north" is not the action north)."""
+    encoded = encode_action(action)
+    if encoded is None:
+        return "None"
+    return f"{encoded['repr']} (a {encoded['__type__']}, not a string)"
 
 
 def answered(data: dict, result: dict, what: str) -> dict:
@@ -152,7 +161,7 @@ def grade(test, session) -> Outcome:
             return Outcome(
                 False,
                 f"after the replay, the greedy action at {show_state(state)} is "
-                f"{describe_output(action)}{told}: the Q-values or "
+                f"{describe_output(action, 'a string')}{told}: the Q-values or "
                 "computeActionFromQValues are wrong (see the Q-learning question first)",
             )
     calls = data.get("calls_per_state", 0)

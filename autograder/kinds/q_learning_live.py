@@ -73,8 +73,9 @@ def train(agent, ctx, environment, episodes, max_steps, after_episode=None):
             action = ctx.call(f"calling getAction({state!r})", agent.getAction, state)
             if action not in environment.getPossibleActions(state):
                 raise _common_error(
-                    f"getAction({state!r}) returned {describe_output(encode_action(action))}, "
-                    "which is not a legal action there"
+                    f"getAction({state!r}) returned "
+                    f"{describe_output(encode_action(action), 'a string')}, which is not a legal "
+                    "action there"
                 )
             next_state, reward = environment.doAction(action)
             ctx.call(
@@ -200,7 +201,8 @@ def grade(test, session) -> Outcome:
             trail += " -> ..."
         prefix = f"after {data['episodes']} episodes of learning, the greedy policy from {start}"
         if bad is not None:
-            what = f"chooses {describe_output(bad)}, not a legal action, at {show_state(path[-1])}"
+            shown = describe_output(bad, "a string")
+            what = f"chooses {shown}, not a legal action, at {show_state(path[-1])}"
         elif end is None:
             what = "never reaches an exit (it walks in circles)"
         else:

@@ -14,7 +14,7 @@ import os
 import sys
 import time
 
-from autograder.errors import StudentError
+from autograder.errors import STUDENT_ERROR_CLASSES, StudentError
 from autograder.sandbox import channel, isolation
 from autograder.sandbox.limits import OUTPUT_CHARS
 
@@ -493,7 +493,7 @@ def serve(agent_dir: str, settings_json: str) -> None:
             result = _run(request, context)
             response = {"ok": True, "result": result}
         except BaseException as error:  # agent code may raise anything, even SystemExit
-            response = {"ok": False, "error": _describe_error(error, context)}
+            response = {"ok": False, "error": _described(error, context)}
         finally:
             _stop_cpu_timer()
             sys.stdout, sys.stderr = sys.__stdout__, sys.__stderr__
@@ -518,21 +518,40 @@ def _run(request: dict, context: Context):
     return kinds.run_work(request["kind"], request["payload"], context)
 
 
+def _described(error: BaseException, context: Context) -> dict:
+    """:func:`_describe_error`, or, when describing it fails (an exception whose text,
+    attributes or traceback agent code made to raise), what can be said of it safely."""
+    try:
+        return _describe_error(error, context)
+    except BaseException:
+        try:
+            name = _bounded(type(error).__name__, 100)
+        except BaseException:
+            name = "an exception"
+        return {
+            "class": "exception",
+            "message": f"agent code raised {name}, an exception that cannot be described "
+            "(reading its text or its traceback raised another)",
+        }
+
+
 def _describe_error(error: BaseException, context: Context) -> dict:
     """What went wrong, as the response's ``error``: every text in it bounded (agent code
     chooses exception texts, exit codes, class names and source lines)."""
     from environments.classic import util
 
     during = _note_text(context.doing)
-    if isinstance(error, StudentError):
-        return {"class": _bounded(error.error_class, 40), "message": _bounded(str(error), 2000)}
+    if isinstance(error, StudentError) and _plain_text(error.error_class) in STUDENT_ERROR_CLASSES:
+        text = _safe_str(error, 2000) or _bounded(type(error).__name__, 100)
+        return {"class": str(error.error_class), "message": text}
     if isinstance(error, util.NotDefinedError):
-        where = _student_where(error.filename, error.lineno, context.agent_dir)
+        method = _bounded(getattr(error, "method", "?"), 100)
+        filename, lineno = getattr(error, "filename", None), getattr(error, "lineno", None)
+        where = _student_where(filename, lineno, context.agent_dir)
         return {
             "class": "not_implemented",
-            "method": _bounded(error.method, 100),
-            "message": f"not implemented: {_bounded(error.method, 100)} still calls "
-            f"util.raiseNotDefined() ({where})",
+            "method": method,
+            "message": f"not implemented: {method} still calls util.raiseNotDefined() ({where})",
         }
     if not context.agent_ran and _framework_fault(error, context.agent_dir):
         return {"class": "framework", "message": _framework_message(error, during)}
@@ -567,12 +586,18 @@ def _note_text(doing) -> str:
         return "a call whose note could not be made (agent code changed what it names)"
 
 
-def _safe_str(error) -> str:
+def _safe_str(error, limit: int = 300) -> str:
     try:
         text = str(error)
     except Exception:
         return ""
-    return _bounded(text, 300)
+    return _bounded(text, limit)
+
+
+def _plain_text(value) -> str | None:
+    """``value`` when it is a plain ``str`` (not a subclass whose comparisons agent code
+    wrote), else None."""
+    return value if type(value) is str else None
 
 
 def _short_repr(value) -> str:
@@ -638,9 +663,11 @@ def _framework_message(error: BaseException, during: str) -> str:
     return f"{message} (at {where})" if where else message
 
 
-def _student_where(filename: str, lineno: int | None, agent_dir: str) -> str:
+def _student_where(filename, lineno, agent_dir: str) -> str:
+    if type(filename) is not str:
+        filename = "?"  # a NotDefinedError made without raiseNotDefined
     name = os.path.join(os.path.basename(agent_dir), _bounded(os.path.basename(filename), 100))
-    return f"{name}, line {lineno}"
+    return f"{name}, line {lineno if type(lineno) is int else '?'}"
 
 
 def _student_frames(error: BaseException, agent_dir: str) -> str:

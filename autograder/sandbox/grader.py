@@ -332,6 +332,13 @@ class Worker:
         self.enforced: set[str] | None = None  # what the last worker said it enforces
         self.loading = None  # the agent file the worker said it is loading, if any
         self._ahead: _Ahead | None = None  # a request sent before it was asked for
+        # suspect: whether agent code may have run in the worker before the answer the
+        # last call returned (a request sent to that process before it, or agent code
+        # loading during it): a claim in that answer is then the agent's word, not the
+        # framework's. The worker's own answers only; the grader's errors are its own.
+        self._requests_sent = 0
+        self._agent_loaded = False
+        self.suspect = False
 
     @staticmethod
     def _framework_for(slot: Slot) -> str:
@@ -344,6 +351,7 @@ class Worker:
 
     def _start(self) -> None:
         self._stopped_strays = False  # a new worker: no stray of its own yet
+        self._requests_sent, self._agent_loaded = 0, False
         if os.path.basename(self.framework).startswith(SHARED_RUNTIME):
             try:
                 os.utime(self.framework)  # still in use, at every (re)start: not pruned
@@ -440,6 +448,7 @@ class Worker:
         :meth:`send_ahead` sent is not sent again: its answer is awaited (by the clock of
         its sending). ``ahead()``, once the answer has come and the test's strays are
         stopped, may send the next test's request ahead, while the grader judges."""
+        self.suspect = False
         sent_ahead, self._ahead = self._ahead, None
         if sent_ahead is not None and sent_ahead.request == request and self.process is not None:
             started = sent_ahead.started
@@ -504,6 +513,7 @@ class Worker:
                 if progress is not None:
                     if "loading" in progress:
                         self.loading = progress["loading"]
+                        self._agent_loaded = True
                     elif "loaded" in progress:
                         self.loading = None
                     if on_progress is not None:
@@ -514,6 +524,10 @@ class Worker:
             except ValueError as error:
                 return _error("malformed", f"the answer of agent code is {error}")
             self._end_of_test(response)
+            # The worker's own answer: one that agent code may have written, if any ran
+            # in this process before it (the framework's own failures are told before
+            # the first agent file of a request loads).
+            self.suspect = self._requests_sent > 1 or self._agent_loaded
             if ahead is not None and response.get("ok") is True:
                 ahead()
             return response
@@ -695,6 +709,7 @@ class Worker:
         """Write the request before ``deadline`` (a worker that stopped reading, with its
         pipe made small, would block a plain write forever): None once written, else the
         error response."""
+        self._requests_sent += 1
         if os.name == "posix":
             return self._send_without_thread(request, deadline, timeout)
         done, failed = threading.Event(), []
