@@ -14,6 +14,7 @@ import copy
 import json
 import os
 import sys
+import tempfile
 
 from autograder import budgets, discovery, jsonfmt, kinds, manifest, schema
 from autograder.discovery import TestCase
@@ -193,15 +194,55 @@ def _recorded_with(path: str):
 
 
 def _write(path: str, text: str, force: bool) -> str:
-    if os.path.exists(path):
-        with open(path, encoding="utf-8") as handle:
-            if handle.read() == text:
-                return "unchanged"
-        if not force:
-            return "kept"
-        status = "updated"
-    else:
-        status = "written"
-    with open(path, "w", encoding="utf-8", newline="\n") as handle:
-        handle.write(text)
+    try:
+        if os.path.exists(path):
+            with open(path, "rb") as handle:
+                if handle.read() == text.encode("utf-8"):
+                    return "unchanged"
+            if not force:
+                return "kept"
+            status = "updated"
+        else:
+            status = "written"
+    except OSError as error:
+        raise GraderError(f"cannot read the file: {error}", shown(path)) from None
+    _replace(path, text)
     return status
+
+
+def _replace(path: str, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder, renamed
+    over it: the file is the old one or the new one, never a part. The temporary file
+    starts with a dot and does not end in .json, so grading never reads one."""
+    folder, name = os.path.split(path)
+    try:
+        mode = os.stat(path).st_mode & 0o777
+    except OSError:
+        mode = 0o666 & ~_umask()
+    temporary = None
+    try:
+        fd, temporary = tempfile.mkstemp(prefix=f".{name}.", suffix=".tmp", dir=folder or ".")
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(temporary, mode)
+        os.replace(temporary, path)
+        temporary = None
+    except OSError as error:
+        raise GraderError(
+            f"cannot write the file ({error.strerror or error}); it is left as it was",
+            shown(path),
+        ) from None
+    finally:
+        if temporary is not None:
+            try:
+                os.remove(temporary)
+            except OSError:
+                pass
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
