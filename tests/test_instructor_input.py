@@ -10,6 +10,8 @@ import shutil
 import subprocess
 import sys
 
+import pytest
+
 from .conftest import ROOT
 
 SPEC = os.path.join(ROOT, "test_cases", "specs", "q1.json")
@@ -74,3 +76,59 @@ def test_a_write_that_fails_partway_leaves_the_old_test_file(tmp_path):
     assert sorted(os.listdir(tests / "q1")) == sorted(["question.json", *written])
     assert generate(specs, tests, "--force").returncode == 0
     assert b"the maze, described anew" in target.read_bytes()
+
+
+def _file(index, name):
+    def edit(spec):
+        spec["tests"][index]["file"] = name
+        return spec
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "../q2/01-tiny-column.json",
+        "sub/01.json",
+        "question.json",
+        "Question.json",
+        "notjson.txt",
+        "01.JSON",
+        ".hidden.json",
+        ".json",
+        "",
+        "02-tiny-column-noisy.json",  # tests[1]'s
+    ],
+)
+def test_a_test_file_name_grading_would_not_read_is_refused_before_anything_is_written(
+    tmp_path, name
+):
+    specs = spec_folder(tmp_path, _file(3, name))
+    tests = tmp_path / "tests"
+    (tests / "q2").mkdir(parents=True)
+    result = generate(specs, tests)
+    assert_clear_error(result, "q1.json", "field tests[3].file")
+    assert os.listdir(tests) == ["q2"] and os.listdir(tests / "q2") == []
+
+
+@pytest.mark.parametrize(
+    ("document", "field", "words"),
+    [
+        ([1], "(top level)", "a JSON object"),
+        ({"schema": "rlgrade.spec/1", "question": 5, "tests": []}, "question", "object"),
+        ({"schema": "rlgrade.spec/1", "tests": 5}, "tests", "list"),
+        ({"schema": "rlgrade.spec/1", "tests": [5]}, "tests[0]", "object"),
+        ({"tests": [{"kind": "value_iteration", "file": 5}]}, "tests[0].file", "string"),
+        ({"tests": [{"kind": 5, "file": "a.json"}]}, "tests[0].kind", "string"),
+        ({"tests": [{"file": "a.json"}]}, "tests[0].kind", "required, and missing"),
+        ({"tests": [{"kind": "value_iteration"}]}, "tests[0].file", "required, and missing"),
+    ],
+)
+def test_a_malformed_spec_is_refused_naming_the_field(tmp_path, document, field, words):
+    specs = spec_folder(tmp_path, lambda spec: document)
+    tests = tmp_path / "tests"
+    tests.mkdir()
+    result = generate(specs, tests)
+    assert_clear_error(result, "q1.json", f"field {field}:", words)
+    assert os.listdir(tests) == []

@@ -109,9 +109,79 @@ def _placed(data: dict, limit) -> dict:
 
 def render_question(spec: dict, where: str) -> dict:
     question = {"schema": "rlgrade.question/1"}
-    question.update(spec.get("question", {}))
+    question.update(spec.get("question", {}))  # a dict: see check_spec
     schema.validate(question, "question", where + " (question)")
     return question
+
+
+def check_spec(spec, where: str) -> None:
+    """Raise a GraderError naming ``where`` and the field unless ``spec`` has the shape
+    generating needs: an object, ``question`` an object, ``tests`` a list of objects,
+    each with a ``kind`` and a ``file`` that grading reads (:func:`file_problem`), no
+    two the same. Checked before anything is computed or written."""
+    if not isinstance(spec, dict):
+        raise GraderError(
+            f"a spec must be a JSON object, not {_type_name(spec)}", where, "(top level)"
+        )
+    if not isinstance(spec.get("question", {}), dict):
+        raise GraderError(
+            f"must be an object (the question's title, points ...), not "
+            f"{_type_name(spec['question'])}",
+            where,
+            "question",
+        )
+    tests = spec.get("tests", [])
+    if not isinstance(tests, list):
+        raise GraderError(f"must be a list of test specs, not {_type_name(tests)}", where, "tests")
+    seen: dict[str, int] = {}
+    for index, test_spec in enumerate(tests):
+        field = f"tests[{index}]"
+        if not isinstance(test_spec, dict):
+            raise GraderError(
+                f"a test spec must be an object, not {_type_name(test_spec)}", where, field
+            )
+        for key in ("kind", "file"):
+            if key not in test_spec:
+                raise GraderError("required, and missing", where, f"{field}.{key}")
+            if not isinstance(test_spec[key], str):
+                raise GraderError(
+                    f"must be a string, not {_type_name(test_spec[key])}",
+                    where,
+                    f"{field}.{key}",
+                )
+        file_name = test_spec["file"]
+        problem = file_problem(file_name)
+        if problem:
+            raise GraderError(f"{file_name!r}: {problem}", where, f"{field}.file")
+        other = seen.setdefault(file_name.casefold(), index)
+        if other != index:
+            raise GraderError(
+                f"{file_name!r}: tests[{other}] has this file name already (names that "
+                "differ only in case are the same file on some systems)",
+                where,
+                f"{field}.file",
+            )
+
+
+def file_problem(name: str) -> str | None:
+    """Why grading would not read a test file of this name in its question's folder
+    (:func:`autograder.discovery.load_question` reads every ``*.json`` but
+    ``question.json``), or None."""
+    if not name or name in (".", "..") or any(c in name for c in ("/", "\\", "\0")):
+        return "a test file's name must be a plain file name, without a folder"
+    if name.startswith("."):
+        return "a test file's name must not start with a dot (a hidden file)"
+    if not name.endswith(".json"):
+        return "a test file's name must end in .json (grading reads only those)"
+    if name.casefold() == "question.json":
+        return "question.json is the question's own file, not a test"
+    return None
+
+
+def _type_name(value) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "true or false"}.get(
+        type(value), "null" if value is None else "a number"
+    )
 
 
 def run(args) -> int:
@@ -130,10 +200,9 @@ def run(args) -> int:
             spec_path = os.path.join(args.spec_dir, f"{name}.json")
             spec = discovery.read_json(spec_path)
             where = shown(spec_path)
+            check_spec(spec, where)
             files = {"question.json": render_question(spec, where)}
             for index, test_spec in enumerate(spec.get("tests", [])):
-                if "file" not in test_spec:
-                    raise GraderError("each test needs a file name", where, f"tests[{index}].file")
                 path = os.path.join(args.test_dir, name, test_spec["file"])
                 stored = _stored(path)
                 test_where = f"{where} tests[{index}]"
