@@ -132,3 +132,36 @@ def test_a_malformed_spec_is_refused_naming_the_field(tmp_path, document, field,
     result = generate(specs, tests)
     assert_clear_error(result, "q1.json", f"field {field}:", words)
     assert os.listdir(tests) == []
+
+
+def batch(tmp_path, *args):
+    submissions = tmp_path / "submissions"
+    (submissions / "alice").mkdir(parents=True, exist_ok=True)
+    shutil.copy(os.path.join(ROOT, "reference", "valueIterationAgents.py"), submissions / "alice")
+    return subprocess.run(
+        [sys.executable, "-m", "autograder", "batch", str(submissions), "-q", "q1", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--timeout", "-1"),
+        ("--timeout", "0"),
+        ("--timeout", "nan"),
+        ("--timeout", "1e12"),
+        ("-j", "0"),
+        ("-j", "-2"),
+        ("-j", "two"),
+    ],
+)
+def test_an_out_of_range_batch_flag_is_a_usage_error(tmp_path, flag, value):
+    gradebook = tmp_path / "grades.csv"
+    result = batch(tmp_path, "--csv", str(gradebook), flag, value)
+    named = "--timeout" if flag == "--timeout" else "-j/--jobs"
+    assert_clear_error(result, "usage:", f"error: argument {named}: {value!r}")
+    assert not gradebook.exists()

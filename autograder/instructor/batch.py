@@ -35,15 +35,48 @@ HELP = "grade a folder of submissions into a CSV"
 def add_arguments(parser) -> None:
     parser.add_argument("submissions", metavar="SUBMISSIONS_DIR")
     parser.add_argument("--csv", required=True, metavar="PATH", help="the gradebook to write")
-    parser.add_argument("-j", "--jobs", type=int, default=1, help="submissions at once (1)")
+    parser.add_argument("-j", "--jobs", type=_jobs, default=1, help="submissions at once (1)")
     parser.add_argument("-q", "--question", action="append", help="grade only these questions")
     parser.add_argument(
         "--timeout",
-        type=float,
+        type=_timeout,
         default=900,
         help="seconds per submission (900): its grader stops a little before, with a report",
     )
     course.add_argument(parser, "its numbers and leaderboard are the gradebook's columns")
+
+
+MAX_TIMEOUT = 7 * 24 * 3600  # seconds; far more would overflow the waits' clocks
+
+
+def _timeout(text: str) -> float:
+    """``--timeout``: autograder.py's own check of a time limit, and at most a week."""
+    import argparse
+
+    from autograder.cli import _seconds
+
+    value = _seconds(text)
+    if value > MAX_TIMEOUT:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the time limit must be at most {MAX_TIMEOUT} seconds (a week)"
+        )
+    return value
+
+
+def _jobs(text: str) -> int:
+    """``-j``: a whole number of submissions at once, 1 or more (as autograder.py's
+    ``--workers``, without its cap of 8: each slot grades with one worker)."""
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of submissions at once, 1 or more"
+        )
+    return value
 
 
 def budget_within(timeout: float) -> float:
