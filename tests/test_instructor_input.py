@@ -165,3 +165,17 @@ def test_an_out_of_range_batch_flag_is_a_usage_error(tmp_path, flag, value):
     named = "--timeout" if flag == "--timeout" else "-j/--jobs"
     assert_clear_error(result, "usage:", f"error: argument {named}: {value!r}")
     assert not gradebook.exists()
+
+
+@pytest.mark.parametrize(
+    ("where", "words"),
+    [
+        ("missing/grades.csv", "does not exist"),
+        ("submissions", "is a folder"),
+        ("submissions/alice/valueIterationAgents.py/grades.csv", "is not a folder"),
+    ],
+)
+def test_a_gradebook_that_cannot_be_written_is_refused_before_grading(tmp_path, where, words):
+    result = batch(tmp_path, "--csv", str(tmp_path / where))
+    assert_clear_error(result, str(tmp_path / where), words)
+    assert "graded" not in result.stdout and "[1/1]" not in result.stderr

@@ -79,6 +79,20 @@ def _jobs(text: str) -> int:
     return value
 
 
+def check_csv_path(csv_path: str) -> None:
+    """A GraderError naming ``csv_path`` unless a gradebook can be written there: its
+    folder exists, and it is not itself a folder. Checked before anything is graded."""
+    if os.path.isdir(csv_path):
+        raise GraderError("the gradebook (--csv) is a folder, not a file", shown(csv_path))
+    folder = os.path.dirname(os.path.abspath(csv_path))
+    if not os.path.exists(folder):
+        raise GraderError(f"the gradebook's folder {shown(folder)} does not exist", shown(csv_path))
+    if not os.path.isdir(folder):
+        raise GraderError(
+            f"the gradebook's folder {shown(folder)} is not a folder", shown(csv_path)
+        )
+
+
 def budget_within(timeout: float) -> float:
     """The whole-run budget (``--total-timeout``) of a grader that must end within
     ``timeout`` seconds: a margin for starting it and writing its report."""
@@ -371,6 +385,7 @@ def batch(
 ) -> int:
     """Grade every submission of ``folder`` into ``csv_path`` (``course_file``: the
     course to follow, None for none)."""
+    check_csv_path(csv_path)
     ids, boards = columns(questions, course_file)
     done, errors = set(), set()
     if os.path.exists(csv_path):
