@@ -35,15 +35,62 @@ HELP = "grade a folder of submissions into a CSV"
 def add_arguments(parser) -> None:
     parser.add_argument("submissions", metavar="SUBMISSIONS_DIR")
     parser.add_argument("--csv", required=True, metavar="PATH", help="the gradebook to write")
-    parser.add_argument("-j", "--jobs", type=int, default=1, help="submissions at once (1)")
+    parser.add_argument("-j", "--jobs", type=_jobs, default=1, help="submissions at once (1)")
     parser.add_argument("-q", "--question", action="append", help="grade only these questions")
     parser.add_argument(
         "--timeout",
-        type=float,
+        type=_timeout,
         default=900,
         help="seconds per submission (900): its grader stops a little before, with a report",
     )
     course.add_argument(parser, "its numbers and leaderboard are the gradebook's columns")
+
+
+MAX_TIMEOUT = 7 * 24 * 3600  # seconds; far more would overflow the waits' clocks
+
+
+def _timeout(text: str) -> float:
+    """``--timeout``: autograder.py's own check of a time limit, and at most a week."""
+    import argparse
+
+    from autograder.cli import _seconds
+
+    value = _seconds(text)
+    if value > MAX_TIMEOUT:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: the time limit must be at most {MAX_TIMEOUT} seconds (a week)"
+        )
+    return value
+
+
+def _jobs(text: str) -> int:
+    """``-j``: a whole number of submissions at once, 1 or more (as autograder.py's
+    ``--workers``, without its cap of 8: each slot grades with one worker)."""
+    import argparse
+
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a number of submissions at once, 1 or more"
+        )
+    return value
+
+
+def check_csv_path(csv_path: str) -> None:
+    """A GraderError naming ``csv_path`` unless a gradebook can be written there: its
+    folder exists, and it is not itself a folder. Checked before anything is graded."""
+    if os.path.isdir(csv_path):
+        raise GraderError("the gradebook (--csv) is a folder, not a file", shown(csv_path))
+    folder = os.path.dirname(os.path.abspath(csv_path))
+    if not os.path.exists(folder):
+        raise GraderError(f"the gradebook's folder {shown(folder)} does not exist", shown(csv_path))
+    if not os.path.isdir(folder):
+        raise GraderError(
+            f"the gradebook's folder {shown(folder)} is not a folder", shown(csv_path)
+        )
 
 
 def budget_within(timeout: float) -> float:
@@ -338,6 +385,7 @@ def batch(
 ) -> int:
     """Grade every submission of ``folder`` into ``csv_path`` (``course_file``: the
     course to follow, None for none)."""
+    check_csv_path(csv_path)
     ids, boards = columns(questions, course_file)
     done, errors = set(), set()
     if os.path.exists(csv_path):

@@ -1,0 +1,181 @@
+"""Bad input to ``generate`` and ``batch``: a clear error (exit 2), never a traceback,
+and nothing written or graded for nothing."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from .conftest import ROOT
+
+SPEC = os.path.join(ROOT, "test_cases", "specs", "q1.json")
+
+
+def generate(spec_dir, test_dir, *args, file_limit=None):
+    """``python -m autograder generate q1`` with these folders (``file_limit``: the
+    largest file, in bytes, the process may write)."""
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (file_limit, file_limit))
+
+    return subprocess.run(
+        [sys.executable, "-m", "autograder", "generate", "q1"]
+        + ["--spec-dir", str(spec_dir), "--test-dir", str(test_dir), *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        preexec_fn=limit if file_limit else None,
+    )
+
+
+def spec_folder(tmp_path, edit=None):
+    """A spec folder holding q1's spec, changed by ``edit`` (spec -> the new document)."""
+    folder = tmp_path / "specs"
+    folder.mkdir()
+    with open(SPEC, encoding="utf-8") as handle:
+        spec = json.load(handle)
+    if edit is not None:
+        spec = edit(spec)
+    (folder / "q1.json").write_text(json.dumps(spec), encoding="utf-8")
+    return folder
+
+
+def assert_clear_error(result, *words):
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert "Traceback" not in result.stderr, result.stderr
+    for word in words:
+        assert word in result.stderr, result.stderr
+
+
+def test_a_write_that_fails_partway_leaves_the_old_test_file(tmp_path):
+    specs = spec_folder(tmp_path)
+    tests = tmp_path / "tests"
+    assert generate(specs, tests).returncode == 0  # also prepares the reference's worker
+    target = tests / "q1" / "06-maze-grid.json"
+    before = target.read_bytes()
+    assert len(before) > 8192
+
+    def edit(spec):
+        spec["tests"][5]["description"] = "the maze, described anew"
+        return spec
+
+    shutil.rmtree(specs)
+    specs = spec_folder(tmp_path, edit)
+    result = generate(specs, tests, "--force", file_limit=8192)
+    assert_clear_error(result, "06-maze-grid.json", "cannot write")
+    assert target.read_bytes() == before
+    written = sorted(t["file"] for t in json.loads((specs / "q1.json").read_text())["tests"])
+    # No temporary file is left behind.
+    assert sorted(os.listdir(tests / "q1")) == sorted(["question.json", *written])
+    assert generate(specs, tests, "--force").returncode == 0
+    assert b"the maze, described anew" in target.read_bytes()
+
+
+def _file(index, name):
+    def edit(spec):
+        spec["tests"][index]["file"] = name
+        return spec
+
+    return edit
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "../q2/01-tiny-column.json",
+        "sub/01.json",
+        "question.json",
+        "Question.json",
+        "notjson.txt",
+        "01.JSON",
+        ".hidden.json",
+        ".json",
+        "",
+        "02-tiny-column-noisy.json",  # tests[1]'s
+    ],
+)
+def test_a_test_file_name_grading_would_not_read_is_refused_before_anything_is_written(
+    tmp_path, name
+):
+    specs = spec_folder(tmp_path, _file(3, name))
+    tests = tmp_path / "tests"
+    (tests / "q2").mkdir(parents=True)
+    result = generate(specs, tests)
+    assert_clear_error(result, "q1.json", "field tests[3].file")
+    assert os.listdir(tests) == ["q2"] and os.listdir(tests / "q2") == []
+
+
+@pytest.mark.parametrize(
+    ("document", "field", "words"),
+    [
+        ([1], "(top level)", "a JSON object"),
+        ({"schema": "rlgrade.spec/1", "question": 5, "tests": []}, "question", "object"),
+        ({"schema": "rlgrade.spec/1", "tests": 5}, "tests", "list"),
+        ({"schema": "rlgrade.spec/1", "tests": [5]}, "tests[0]", "object"),
+        ({"tests": [{"kind": "value_iteration", "file": 5}]}, "tests[0].file", "string"),
+        ({"tests": [{"kind": 5, "file": "a.json"}]}, "tests[0].kind", "string"),
+        ({"tests": [{"file": "a.json"}]}, "tests[0].kind", "required, and missing"),
+        ({"tests": [{"kind": "value_iteration"}]}, "tests[0].file", "required, and missing"),
+    ],
+)
+def test_a_malformed_spec_is_refused_naming_the_field(tmp_path, document, field, words):
+    specs = spec_folder(tmp_path, lambda spec: document)
+    tests = tmp_path / "tests"
+    tests.mkdir()
+    result = generate(specs, tests)
+    assert_clear_error(result, "q1.json", f"field {field}:", words)
+    assert os.listdir(tests) == []
+
+
+def batch(tmp_path, *args):
+    submissions = tmp_path / "submissions"
+    (submissions / "alice").mkdir(parents=True, exist_ok=True)
+    shutil.copy(os.path.join(ROOT, "reference", "valueIterationAgents.py"), submissions / "alice")
+    return subprocess.run(
+        [sys.executable, "-m", "autograder", "batch", str(submissions), "-q", "q1", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+@pytest.mark.parametrize(
+    ("flag", "value"),
+    [
+        ("--timeout", "-1"),
+        ("--timeout", "0"),
+        ("--timeout", "nan"),
+        ("--timeout", "1e12"),
+        ("-j", "0"),
+        ("-j", "-2"),
+        ("-j", "two"),
+    ],
+)
+def test_an_out_of_range_batch_flag_is_a_usage_error(tmp_path, flag, value):
+    gradebook = tmp_path / "grades.csv"
+    result = batch(tmp_path, "--csv", str(gradebook), flag, value)
+    named = "--timeout" if flag == "--timeout" else "-j/--jobs"
+    assert_clear_error(result, "usage:", f"error: argument {named}: {value!r}")
+    assert not gradebook.exists()
+
+
+@pytest.mark.parametrize(
+    ("where", "words"),
+    [
+        ("missing/grades.csv", "does not exist"),
+        ("submissions", "is a folder"),
+        ("submissions/alice/valueIterationAgents.py/grades.csv", "is not a folder"),
+    ],
+)
+def test_a_gradebook_that_cannot_be_written_is_refused_before_grading(tmp_path, where, words):
+    result = batch(tmp_path, "--csv", str(tmp_path / where))
+    assert_clear_error(result, str(tmp_path / where), words)
+    assert "graded" not in result.stdout and "[1/1]" not in result.stderr
