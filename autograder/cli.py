@@ -271,7 +271,7 @@ def _main(argv: list[str] | None, started: float | None = None) -> int:
     try:
         if args.list:
             return _list(args)
-        if args.about:
+        if args.about is not None:
             return _about(args)
         from environments import bootstrap
 
@@ -387,9 +387,21 @@ def _self_test(pytest_args: list[str]) -> int:
 
 
 def _selected(args) -> list[str] | None:
-    if not args.question:
+    if args.question is None:
         return None
-    return [part for value in args.question for part in value.split(",") if part]
+    chosen = [part.strip() for value in args.question for part in value.split(",")]
+    chosen = [part for part in chosen if part]
+    if not chosen:  # -q '' is a selection of nothing, not of everything
+        raise GraderError(
+            "-q names no question; the questions are " + ", ".join(_question_ids(args))
+        )
+    return chosen
+
+
+def _question_ids(args) -> list[str]:
+    from autograder import discovery
+
+    return discovery.question_ids(args.test_dir or TEST_DIR)
 
 
 REPORT_FLAGS = ("json", "junit", "html", "markdown", "gradescope")
@@ -445,6 +457,11 @@ def _grade(args, started: float | None = None) -> int:
         if path and path != "-":
             check_report_path(f"--{flag}", path)
     student_dir = os.path.abspath(args.student_dir) if args.student_dir else STUDENT_DIR
+    if os.path.exists(student_dir) and not os.path.isdir(student_dir):
+        raise GraderError(
+            "--student-dir names a file; give the folder that holds the agent files",
+            shown(student_dir),
+        )
     if not os.path.isdir(student_dir):
         raise GraderError("the student folder does not exist", shown(student_dir))
     student_dir = find_agent_folder(student_dir)

@@ -224,6 +224,21 @@ def test_an_unknown_question_lists_the_questions(cli):
     assert "unknown question q99" in result.stderr and "q1" in result.stderr
 
 
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["-q", ""], "-q names no question; the questions are q1, q2"),
+        (["-q", " , "], "-q names no question; the questions are q1, q2"),
+        (["--about", ""], "no question ''; the questions: q1"),
+        (["--student-dir", "README.md"], "README.md: --student-dir names a file"),
+    ],
+)
+def test_an_empty_selection_or_a_file_for_a_folder_is_refused(cli, args, says):
+    result = cli(*args)
+    assert result.returncode == 2, result.stdout
+    assert says in result.stderr and "Grading" not in result.stdout
+
+
 def test_list(cli):
     result = cli("--list")
     assert result.returncode == 0

@@ -179,3 +179,36 @@ def test_a_gradebook_that_cannot_be_written_is_refused_before_grading(tmp_path, 
     result = batch(tmp_path, "--csv", str(tmp_path / where))
     assert_clear_error(result, str(tmp_path / where), words)
     assert "graded" not in result.stdout and "[1/1]" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    "question, file, list_name, field",
+    [
+        ("q1", "01-tiny-column.json", "policy", "checkpoints[0].policy[1].actions"),
+        ("q6", "02-tiny-column.json", "qvalues", "checkpoints[0].qvalues[1].action"),
+    ],
+)
+def test_an_expected_action_that_is_not_legal_is_refused(
+    tmp_path, question, file, list_name, field
+):
+    # A right answer could never pass it: the test is wrong, not the student
+    folder = tmp_path / "tests"
+    shutil.copytree(os.path.join(ROOT, "test_cases", question), folder / question)
+    path = folder / question / file
+    data = json.loads(path.read_text(encoding="utf-8"))
+    entry = data["checkpoints"][0][list_name][1]
+    if list_name == "policy":
+        entry["actions"] = ["fly"]
+    else:
+        entry["action"] = "fly"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    done = subprocess.run(
+        [sys.executable, "autograder.py", "--student-dir", "reference", "--test-dir", folder],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert field in done.stderr and "'fly' is not a legal action" in done.stderr
+    assert "Traceback" not in done.stderr

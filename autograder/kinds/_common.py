@@ -135,16 +135,35 @@ def build_environment(environment: dict):
     return build_gridworld(environment)
 
 
-def check_states(data: dict, known: set, where: str, lists=("values", "qvalues", "policy")):
-    """Every state a checkpoint names must be a state of the environment."""
+def check_states(
+    data: dict, known: set, where: str, lists=("values", "qvalues", "policy"), legal=None
+):
+    """Every state a checkpoint names must be a state of the environment; given
+    ``legal`` (a state's legal actions), every action it names must be legal there (a
+    policy's None only where none is), or a right answer would fail the test."""
     for index, checkpoint in enumerate(data.get("checkpoints", [])):
         for name in lists:
             for position, entry in enumerate(checkpoint.get(name, [])):
-                if decode_state(entry["state"]) not in known:
+                field = f"checkpoints[{index}].{name}[{position}]"
+                state = decode_state(entry["state"])
+                if state not in known:
                     raise GraderError(
                         f"{entry['state']!r} is not a state of this environment",
                         where,
-                        f"checkpoints[{index}].{name}[{position}].state",
+                        f"{field}.state",
+                    )
+                if legal is None or name == "values":
+                    continue
+                allowed = set(legal(state))
+                named = entry.get("actions", []) if name == "policy" else [entry.get("action")]
+                for action in named:
+                    if action in allowed or (action is None and not allowed):
+                        continue
+                    there = ", ".join(sorted(allowed)) or "none: the policy there is null"
+                    raise GraderError(
+                        f"{action!r} is not a legal action in {entry['state']!r} (legal: {there})",
+                        where,
+                        f"{field}.{'actions' if name == 'policy' else 'action'}",
                     )
 
 

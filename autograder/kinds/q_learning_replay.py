@@ -33,7 +33,9 @@ def answer_schema() -> dict:
 
 def check(data: dict, where: str) -> None:
     gridworld = _common.check_environment(data["environment"], where)
-    _common.check_states(data, set(gridworld.getStates()), where)
+    _common.check_states(
+        data, set(gridworld.getStates()), where, legal=gridworld.getPossibleActions
+    )
     check_transitions(data["transitions"], gridworld, where)
     _common.check_update_counts(data, where)
 

@@ -20,7 +20,9 @@ def answer_schema() -> dict:
 
 def check(data: dict, where: str) -> None:
     gridworld = _common.check_gridworld(data["environment"], where)
-    _common.check_states(data, set(gridworld.getStates()), where)
+    _common.check_states(
+        data, set(gridworld.getStates()), where, legal=gridworld.getPossibleActions
+    )
 
 
 def payload(data: dict) -> dict:
