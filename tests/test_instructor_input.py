@@ -182,6 +182,19 @@ def test_a_gradebook_that_cannot_be_written_is_refused_before_grading(tmp_path, 
 
 
 @pytest.mark.parametrize(
+    "first_lines",
+    ["name,score\nalice,3\n", "submission,q2,total,duration_s,status\n", "\xff\xfe"],
+    ids=["another-file", "other-questions", "not-text"],
+)
+def test_a_gradebook_of_other_columns_is_never_appended_to(tmp_path, first_lines):
+    gradebook = tmp_path / "grades.csv"
+    gradebook.write_bytes(first_lines.encode("latin-1"))
+    result = batch(tmp_path, "--csv", str(gradebook))
+    assert_clear_error(result, str(gradebook), "gradebook")
+    assert gradebook.read_bytes() == first_lines.encode("latin-1")
+
+
+@pytest.mark.parametrize(
     "question, file, list_name, field",
     [
         ("q1", "01-tiny-column.json", "policy", "checkpoints[0].policy[1].actions"),

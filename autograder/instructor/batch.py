@@ -375,6 +375,38 @@ def columns(questions=None, course_file: str | None = None) -> tuple[list[str], 
     return [q for q in ids if not wanted or q.casefold() in wanted], boards
 
 
+def _resumed(csv_path: str, header: list[str]) -> tuple[set, set]:
+    """The submissions an existing gradebook has rows of (not graded again), and those
+    whose row is an error. A file whose columns are not these is refused: rows appended
+    to it would be read under the wrong columns."""
+    done: set = set()
+    errors: set = set()
+    if not os.path.exists(csv_path):
+        return done, errors
+    try:
+        with open(csv_path, newline="", encoding="utf-8") as handle:
+            reader = csv.reader(handle)
+            found = next(reader, None)
+            if found != header:
+                shown_header = ",".join(found or [])[:200] or "nothing"
+                raise GraderError(
+                    "this file is not a gradebook of these columns, so no row is added to "
+                    f"it: its first line is {shown_header!r}, where this batch writes "
+                    f"{','.join(header)!r}; give another --csv path (or the same questions "
+                    "and course as the batch that began it)",
+                    csv_path,
+                )
+            for row in reader:
+                if not row:
+                    continue
+                done.add(row[0])
+                if len(row) == len(header) and row[-1].startswith("error"):
+                    errors.add(row[0])
+    except (OSError, UnicodeDecodeError, csv.Error) as error:
+        raise GraderError(f"the gradebook cannot be read ({error})", csv_path) from None
+    return done, errors
+
+
 def batch(
     folder: str,
     csv_path: str,
@@ -387,18 +419,12 @@ def batch(
     course to follow, None for none)."""
     check_csv_path(csv_path)
     ids, boards = columns(questions, course_file)
-    done, errors = set(), set()
-    if os.path.exists(csv_path):
-        with open(csv_path, newline="", encoding="utf-8") as handle:
-            for row in csv.DictReader(handle):
-                done.add(row["submission"])
-                if (row.get("status") or "").startswith("error"):
-                    errors.add(row["submission"])
+    header = ["submission", *ids, "total", *boards, "duration_s", "status"]
+    done, errors = _resumed(csv_path, header)
     todo = [(i, p) for i, p in submissions_in(folder) if i not in done]
     from autograder.sandbox.grader import hide_from_others
 
     hide_from_others(folder)  # as root: one submission's worker cannot read another's
-    header = ["submission", *ids, "total", *boards, "duration_s", "status"]
     new_file = not os.path.exists(csv_path)
     lock = threading.Lock()
     progress = _Progress(len(todo), len(done))
