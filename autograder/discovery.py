@@ -195,15 +195,24 @@ def _decoded(raw: bytes, path: str):
         ) from None
     except UnicodeDecodeError as error:
         raise GraderError(f"cannot read the file: {error}", shown(path)) from None
+    except ValueError as error:  # a number of more digits than int() reads
+        reason = str(error).split(";")[0]
+        raise GraderError(f"not valid JSON for the grader: {reason}", shown(path)) from None
+    except RecursionError:
+        raise GraderError(
+            "not valid JSON for the grader: arrays or objects nested too deeply",
+            shown(path),
+        ) from None
 
 
-def load_test(path: str, known: Mapping[str, dict | None] = EMPTY) -> TestCase:
+def load_test(path: str, known: Mapping[str, dict | str | None] = EMPTY) -> TestCase:
     """Read one test file; validate and check it unless its digest is in ``known`` (the
-    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`). A known file
-    whose manifest records its kind, points and limit is decoded when first read."""
+    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`) as a test's.
+    A known file whose manifest records its kind, points and limit is decoded when first
+    read."""
     raw, digest = _read_bytes(path)
     head = known.get(digest)
-    if head is not None:
+    if isinstance(head, dict):
         return TestCase.stored(
             os.path.basename(path),
             path,

@@ -87,7 +87,7 @@ def _document(test_dir: str) -> dict:
     try:
         with open(os.path.join(test_dir, NAME), "rb") as handle:
             data = json.loads(handle.read().decode("utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return {}
     if not isinstance(data, dict) or data.get("schema") != FORMAT:
         return {}
@@ -182,7 +182,7 @@ def record(test_dir: str, paths) -> str:
     for value, raw in contents.items():
         try:
             head = head_of(json.loads(raw.decode("utf-8")))
-        except ValueError:
+        except (ValueError, RecursionError):
             head = None
         if head is not None:
             heads[value] = head
