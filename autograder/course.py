@@ -452,6 +452,12 @@ def load(path: str) -> Course:
     data = discovery.read_json(path)
     where = shown(path)
     schema.validate(data, "course", where)
+    for index, item in enumerate(data["questions"]):  # bounds the schema leaves open
+        if "points" in item:
+            schema.bounded(item["points"], where, f"questions[{index}].points", schema.MAX_POINTS)
+    if data.get("total_points") is not None:
+        most = schema.MAX_POINTS * len(data["questions"])  # what the questions could add to
+        schema.bounded(data["total_points"], where, "total_points", most)
     base = Visibility().merged(data.get("visibility"))
     course = Course(
         path=path,

@@ -21,10 +21,11 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-EMPTY: dict[str, dict | None] = {}  # no file known valid (never changed)
+EMPTY: dict[str, dict | str | None] = {}  # no file known valid (never changed)
 
 # Folders of a test folder that hold the published schemas and the generator's specs.
 NOT_QUESTIONS = ("schema", "specs")
+QUESTION_SCHEMA = "rlgrade.question/1"
 
 
 class TestCase:
@@ -222,26 +223,39 @@ def load_test(path: str, known: Mapping[str, dict | str | None] = EMPTY) -> Test
             head["timeout_s"],
         )
     data = _decoded(raw, path)
-    if digest not in known:
-        where = shown(path)
+    where = shown(path)
+    if digest not in known or head == manifest.QUESTION or manifest.head_of(data) is None:
         schema.validate(data, "test", where)
         schema.validate(data, data["kind"], where)
         kinds.get(data["kind"]).check(data, where)
+    limit = data.get("timeout_s")
+    if limit is not None:
+        schema.bounded(limit, where, "timeout_s", schema.MAX_TIMEOUT_S, above_zero=True)
     return TestCase(
         id=os.path.basename(path),
         path=path,
         kind=data["kind"],
         data=data,
-        points=float(data.get("points", 1.0)),
-        timeout_s=data.get("timeout_s"),
+        points=schema.bounded(data.get("points", 1.0), where, "points", schema.MAX_POINTS),
+        timeout_s=limit,
     )
 
 
-def load_question(folder: str, known: Mapping[str, dict | None] = EMPTY) -> Question:
+def _question_file(folder: str, known: Mapping[str, dict | str | None]) -> tuple[dict, str]:
+    """``(document, shown path)`` of ``folder``'s question.json, validated unless
+    ``known`` records it as a question file, its points bounded."""
     path = os.path.join(folder, "question.json")
     data, digest = _read(path)
-    if digest not in known:
-        schema.validate(data, "question", shown(path))
+    where = shown(path)
+    recorded = known.get(digest) == manifest.QUESTION
+    if not recorded or not isinstance(data, dict) or data.get("schema") != QUESTION_SCHEMA:
+        schema.validate(data, "question", where)
+    schema.bounded(data["points"], where, "points", schema.MAX_POINTS)
+    return data, where
+
+
+def load_question(folder: str, known: Mapping[str, dict | str | None] = EMPTY) -> Question:
+    data, _where = _question_file(folder, known)
     question = Question(
         id=os.path.basename(os.path.normpath(folder)),
         title=data["title"],
@@ -283,10 +297,7 @@ def question_titles(test_dir: str) -> list[tuple[str, str, float]]:
     rows = []
     known = manifest.known(test_dir)
     for folder in question_folders(test_dir):
-        path = os.path.join(folder, "question.json")
-        data, digest = _read(path)
-        if digest not in known:
-            schema.validate(data, "question", shown(path))
+        data, _where = _question_file(folder, known)
         rows.append((os.path.basename(folder), data["title"], float(data["points"])))
     return rows
 

@@ -17,6 +17,10 @@ With each test file's digest the manifest keeps its head (kind, points, time lim
 discovery builds a recorded file's test from it and decodes the file only when the test
 runs (design note 104); a record without a head, or with a malformed one, is decoded at
 discovery as before.
+
+A record counts for the role its path gives the file: a ``question.json`` is skipped
+from validation only as a question, any other file only as a test (a test file copied
+over a ``question.json``, or the other way round, is validated as what it now is).
 """
 
 from __future__ import annotations
@@ -29,6 +33,8 @@ from autograder.paths import SCHEMA_DIR
 
 NAME = "validated.json"
 FORMAT = "rlgrade.validated/1"
+QUESTION_FILE = "question.json"
+QUESTION = "question"  # what known() gives for a digest recorded as a question file
 
 _schemas_digest: str | None = None
 
@@ -122,17 +128,19 @@ def head_of(document) -> dict | None:
 def _good_head(head) -> bool:
     """Whether ``head`` is one :func:`head_of` could have made: exactly its three keys, a
     kind the framework has, points and a limit that are finite numbers (a limit above
-    zero, or none). A head that is not is no head (the file is decoded at discovery)."""
+    zero, or none), both within the bounds of :mod:`autograder.schema`. A head that is
+    not is no head (the file is decoded at discovery)."""
     if not isinstance(head, dict) or set(head) != {"kind", "points", "timeout_s"}:
         return False
     from autograder.kinds import KINDS  # the registry's names: no kind module loaded
+    from autograder.schema import MAX_POINTS, MAX_TIMEOUT_S
 
     points, limit = head["points"], head["timeout_s"]
     return (
         head["kind"] in KINDS
         and _finite(points)
-        and points >= 0
-        and (limit is None or (_finite(limit) and limit > 0))
+        and 0 <= points <= MAX_POINTS
+        and (limit is None or (_finite(limit) and 0 < limit <= MAX_TIMEOUT_S))
     )
 
 
@@ -144,17 +152,21 @@ def _finite(value) -> bool:
     )
 
 
-def known(test_dir: str) -> dict[str, dict | None]:
-    """The digests of the files recorded as valid in ``test_dir``'s manifest, each with
-    its test's head (:func:`head_of`) where the manifest has one that is well formed
-    (discovery then decodes the file only when its test runs), else None."""
+def known(test_dir: str) -> dict[str, dict | str | None]:
+    """The digests of the files recorded as valid in ``test_dir``'s manifest: a test
+    file's with its head (:func:`head_of`) where the manifest has one that is well formed
+    (discovery then decodes the file only when its test runs), else None; a question
+    file's with ``QUESTION`` (a digest recorded in both roles counts as a test's)."""
     document = _document(test_dir)
     heads = document.get("heads")
     heads = heads if isinstance(heads, dict) else {}
-    found: dict[str, dict | None] = {}
-    for value in _files(document).values():
-        head = heads.get(value)
-        found[value] = head if _good_head(head) else None
+    found: dict[str, dict | str | None] = {}
+    for relative, value in _files(document).items():
+        if relative.rsplit("/", 1)[-1] == QUESTION_FILE:
+            found.setdefault(value, QUESTION)
+        else:
+            head = heads.get(value)
+            found[value] = head if _good_head(head) else None
     return found
 
 

@@ -175,6 +175,26 @@ def validate(document, schema_name: str, path: str | None = None, library: bool 
         _compiled_check(schema_name, schema)(document, "")
     except SchemaViolation as violation:
         raise GraderError(violation.message, path, violation.field or "(top level)") from None
+    except RecursionError:
+        raise GraderError("nested too deeply", path, "(top level)") from None
+
+
+# Bounds the published schemas leave open (a bound added to a schema file would change
+# the schemas' digest, and so drop every record of the manifest): far above any real
+# test, and small enough for a float and for a timer.
+MAX_POINTS = 1000
+MAX_TIMEOUT_S = 3600
+
+
+def bounded(value, path: str | None, field: str, high: float, above_zero: bool = False):
+    """``value`` as a float when it is a number from 0 (above 0 with ``above_zero``) to
+    ``high``; else a GraderError naming ``path`` and ``field``."""
+    low = "above 0" if above_zero else "from 0"
+    if not _TYPES["number"](value) or not (0 < value if above_zero else 0 <= value):
+        raise GraderError(f"{_describe(value)}: must be a number {low} to {high}", path, field)
+    if value > high:
+        raise GraderError(f"{_describe(value)} is above the maximum {high}", path, field)
+    return float(value)
 
 
 def is_valid(document, schema_name: str, library: bool = True) -> bool:
