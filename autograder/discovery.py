@@ -308,6 +308,11 @@ def discover(
     """Every question of ``test_dir`` (or those named in ``only``, in that order's sort).
     Files its manifest records are not validated again, unless ``revalidate``."""
     folders = question_folders(test_dir)
+    if not folders:
+        raise GraderError(
+            f"no questions in {shown(test_dir)}: a test folder holds one folder per "
+            "question, each with a question.json"
+        )
     by_id = {os.path.basename(folder): folder for folder in folders}
     if only:
         only = [_known_id(qid, by_id) for qid in only]
@@ -319,7 +324,63 @@ def discover(
             )
         folders = [by_id[qid] for qid in by_id if qid in only]
     known = EMPTY if revalidate else manifest.known(test_dir)
-    return [load_question(folder, known) for folder in folders]
+    questions = [load_question(folder, known) for folder in folders]
+    _check_dependencies(questions, by_id, known, test_dir)
+    return questions
+
+
+def _check_dependencies(questions, by_id: dict[str, str], known, test_dir: str) -> None:
+    """A GraderError naming the question file and ``depends_on`` when a question of
+    ``questions``, or one they build on, depends on itself, on no question of the test
+    folder, or on a question that builds on it in turn (its grade would wait forever).
+    The question files of those built on that are not in ``questions`` are read too."""
+    deps = {question.id: question.depends_on for question in questions}
+    files = {q.id: shown(os.path.join(q.path, "question.json")) for q in questions}
+    todo = list(deps)
+    while todo:
+        qid = todo.pop()
+        for dep in deps[qid]:
+            if dep == qid:
+                raise GraderError(
+                    f"{qid} depends on itself: a question is graded after the ones it "
+                    "builds on, so it could never be graded",
+                    files[qid],
+                    "depends_on",
+                )
+            if dep not in by_id:
+                raise GraderError(
+                    f"{dep!r} is not a question of {shown(test_dir)} (the questions: "
+                    f"{' '.join(by_id)})",
+                    files[qid],
+                    "depends_on",
+                )
+            if dep not in deps:
+                data, files[dep] = _question_file(by_id[dep], known)
+                deps[dep] = list(data.get("depends_on", []))
+                todo.append(dep)
+    state: dict[str, bool] = {}  # False while its dependencies are followed, then True
+    for start in deps:
+        if start in state:
+            continue
+        chain, pending = [start], [iter(deps[start])]
+        state[start] = False
+        while pending:
+            dep = next(pending[-1], None)
+            if dep is None:
+                state[chain.pop()] = True
+                pending.pop()
+            elif dep not in state:
+                state[dep] = False
+                chain.append(dep)
+                pending.append(iter(deps[dep]))
+            elif not state[dep]:
+                cycle = [*chain[chain.index(dep) :], dep]
+                raise GraderError(
+                    f"{' -> '.join(cycle)} is a cycle: a question is graded after "
+                    "the ones it builds on, so none of these could ever be graded",
+                    files[dep],
+                    "depends_on",
+                )
 
 
 def _known_id(name: str, ids) -> str:
