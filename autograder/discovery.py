@@ -21,10 +21,11 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing
 if TYPE_CHECKING:
     from collections.abc import Mapping
 
-EMPTY: dict[str, dict | None] = {}  # no file known valid (never changed)
+EMPTY: dict[str, dict | str | None] = {}  # no file known valid (never changed)
 
 # Folders of a test folder that hold the published schemas and the generator's specs.
 NOT_QUESTIONS = ("schema", "specs")
+QUESTION_SCHEMA = "rlgrade.question/1"
 
 
 class TestCase:
@@ -195,15 +196,24 @@ def _decoded(raw: bytes, path: str):
         ) from None
     except UnicodeDecodeError as error:
         raise GraderError(f"cannot read the file: {error}", shown(path)) from None
+    except ValueError as error:  # a number of more digits than int() reads
+        reason = str(error).split(";")[0]
+        raise GraderError(f"not valid JSON for the grader: {reason}", shown(path)) from None
+    except RecursionError:
+        raise GraderError(
+            "not valid JSON for the grader: arrays or objects nested too deeply",
+            shown(path),
+        ) from None
 
 
-def load_test(path: str, known: Mapping[str, dict | None] = EMPTY) -> TestCase:
+def load_test(path: str, known: Mapping[str, dict | str | None] = EMPTY) -> TestCase:
     """Read one test file; validate and check it unless its digest is in ``known`` (the
-    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`). A known file
-    whose manifest records its kind, points and limit is decoded when first read."""
+    files ``generate`` or ``verify`` validated, :mod:`autograder.manifest`) as a test's.
+    A known file whose manifest records its kind, points and limit is decoded when first
+    read."""
     raw, digest = _read_bytes(path)
     head = known.get(digest)
-    if head is not None:
+    if isinstance(head, dict):
         return TestCase.stored(
             os.path.basename(path),
             path,
@@ -213,26 +223,39 @@ def load_test(path: str, known: Mapping[str, dict | None] = EMPTY) -> TestCase:
             head["timeout_s"],
         )
     data = _decoded(raw, path)
-    if digest not in known:
-        where = shown(path)
+    where = shown(path)
+    if digest not in known or head == manifest.QUESTION or manifest.head_of(data) is None:
         schema.validate(data, "test", where)
         schema.validate(data, data["kind"], where)
         kinds.get(data["kind"]).check(data, where)
+    limit = data.get("timeout_s")
+    if limit is not None:
+        schema.bounded(limit, where, "timeout_s", schema.MAX_TIMEOUT_S, above_zero=True)
     return TestCase(
         id=os.path.basename(path),
         path=path,
         kind=data["kind"],
         data=data,
-        points=float(data.get("points", 1.0)),
-        timeout_s=data.get("timeout_s"),
+        points=schema.bounded(data.get("points", 1.0), where, "points", schema.MAX_POINTS),
+        timeout_s=limit,
     )
 
 
-def load_question(folder: str, known: Mapping[str, dict | None] = EMPTY) -> Question:
+def _question_file(folder: str, known: Mapping[str, dict | str | None]) -> tuple[dict, str]:
+    """``(document, shown path)`` of ``folder``'s question.json, validated unless
+    ``known`` records it as a question file, its points bounded."""
     path = os.path.join(folder, "question.json")
     data, digest = _read(path)
-    if digest not in known:
-        schema.validate(data, "question", shown(path))
+    where = shown(path)
+    recorded = known.get(digest) == manifest.QUESTION
+    if not recorded or not isinstance(data, dict) or data.get("schema") != QUESTION_SCHEMA:
+        schema.validate(data, "question", where)
+    schema.bounded(data["points"], where, "points", schema.MAX_POINTS)
+    return data, where
+
+
+def load_question(folder: str, known: Mapping[str, dict | str | None] = EMPTY) -> Question:
+    data, _where = _question_file(folder, known)
     question = Question(
         id=os.path.basename(os.path.normpath(folder)),
         title=data["title"],
@@ -274,10 +297,7 @@ def question_titles(test_dir: str) -> list[tuple[str, str, float]]:
     rows = []
     known = manifest.known(test_dir)
     for folder in question_folders(test_dir):
-        path = os.path.join(folder, "question.json")
-        data, digest = _read(path)
-        if digest not in known:
-            schema.validate(data, "question", shown(path))
+        data, _where = _question_file(folder, known)
         rows.append((os.path.basename(folder), data["title"], float(data["points"])))
     return rows
 
@@ -288,6 +308,11 @@ def discover(
     """Every question of ``test_dir`` (or those named in ``only``, in that order's sort).
     Files its manifest records are not validated again, unless ``revalidate``."""
     folders = question_folders(test_dir)
+    if not folders:
+        raise GraderError(
+            f"no questions in {shown(test_dir)}: a test folder holds one folder per "
+            "question, each with a question.json"
+        )
     by_id = {os.path.basename(folder): folder for folder in folders}
     if only:
         only = [_known_id(qid, by_id) for qid in only]
@@ -299,7 +324,63 @@ def discover(
             )
         folders = [by_id[qid] for qid in by_id if qid in only]
     known = EMPTY if revalidate else manifest.known(test_dir)
-    return [load_question(folder, known) for folder in folders]
+    questions = [load_question(folder, known) for folder in folders]
+    _check_dependencies(questions, by_id, known, test_dir)
+    return questions
+
+
+def _check_dependencies(questions, by_id: dict[str, str], known, test_dir: str) -> None:
+    """A GraderError naming the question file and ``depends_on`` when a question of
+    ``questions``, or one they build on, depends on itself, on no question of the test
+    folder, or on a question that builds on it in turn (its grade would wait forever).
+    The question files of those built on that are not in ``questions`` are read too."""
+    deps = {question.id: question.depends_on for question in questions}
+    files = {q.id: shown(os.path.join(q.path, "question.json")) for q in questions}
+    todo = list(deps)
+    while todo:
+        qid = todo.pop()
+        for dep in deps[qid]:
+            if dep == qid:
+                raise GraderError(
+                    f"{qid} depends on itself: a question is graded after the ones it "
+                    "builds on, so it could never be graded",
+                    files[qid],
+                    "depends_on",
+                )
+            if dep not in by_id:
+                raise GraderError(
+                    f"{dep!r} is not a question of {shown(test_dir)} (the questions: "
+                    f"{' '.join(by_id)})",
+                    files[qid],
+                    "depends_on",
+                )
+            if dep not in deps:
+                data, files[dep] = _question_file(by_id[dep], known)
+                deps[dep] = list(data.get("depends_on", []))
+                todo.append(dep)
+    state: dict[str, bool] = {}  # False while its dependencies are followed, then True
+    for start in deps:
+        if start in state:
+            continue
+        chain, pending = [start], [iter(deps[start])]
+        state[start] = False
+        while pending:
+            dep = next(pending[-1], None)
+            if dep is None:
+                state[chain.pop()] = True
+                pending.pop()
+            elif dep not in state:
+                state[dep] = False
+                chain.append(dep)
+                pending.append(iter(deps[dep]))
+            elif not state[dep]:
+                cycle = [*chain[chain.index(dep) :], dep]
+                raise GraderError(
+                    f"{' -> '.join(cycle)} is a cycle: a question is graded after "
+                    "the ones it builds on, so none of these could ever be graded",
+                    files[dep],
+                    "depends_on",
+                )
 
 
 def _known_id(name: str, ids) -> str:
