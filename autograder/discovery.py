@@ -325,15 +325,16 @@ def discover(
         folders = [by_id[qid] for qid in by_id if qid in only]
     known = EMPTY if revalidate else manifest.known(test_dir)
     questions = [load_question(folder, known) for folder in folders]
-    _check_dependencies(questions, by_id, known, test_dir)
+    _check_dependencies(questions, by_id, known)
     return questions
 
 
-def _check_dependencies(questions, by_id: dict[str, str], known, test_dir: str) -> None:
+def _check_dependencies(questions, by_id: dict[str, str], known) -> None:
     """A GraderError naming the question file and ``depends_on`` when a question of
-    ``questions``, or one they build on, depends on itself, on no question of the test
-    folder, or on a question that builds on it in turn (its grade would wait forever).
-    The question files of those built on that are not in ``questions`` are read too."""
+    ``questions``, or one they build on, depends on itself or on a question that builds
+    on it in turn (its grade would wait forever). The question files of those built on
+    that are not in ``questions`` are read too. A question the folder lacks is no
+    dependency: a package of some questions grades them without it, as ``-q`` does."""
     deps = {question.id: question.depends_on for question in questions}
     files = {q.id: shown(os.path.join(q.path, "question.json")) for q in questions}
     todo = list(deps)
@@ -348,12 +349,7 @@ def _check_dependencies(questions, by_id: dict[str, str], known, test_dir: str) 
                     "depends_on",
                 )
             if dep not in by_id:
-                raise GraderError(
-                    f"{dep!r} is not a question of {shown(test_dir)} (the questions: "
-                    f"{' '.join(by_id)})",
-                    files[qid],
-                    "depends_on",
-                )
+                continue  # a folder of some questions (a package's): graded without it
             if dep not in deps:
                 data, files[dep] = _question_file(by_id[dep], known)
                 deps[dep] = list(data.get("depends_on", []))
@@ -369,6 +365,8 @@ def _check_dependencies(questions, by_id: dict[str, str], known, test_dir: str) 
             if dep is None:
                 state[chain.pop()] = True
                 pending.pop()
+            elif dep not in deps:
+                continue  # not in the folder
             elif dep not in state:
                 state[dep] = False
                 chain.append(dep)

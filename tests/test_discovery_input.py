@@ -65,17 +65,20 @@ def test_a_grade_of_a_cycle_ends_at_once_with_exit_2(tmp_path):
     assert "depends_on" in done.stderr and "Traceback" not in done.stderr
 
 
-def test_a_question_that_depends_on_itself_or_on_no_question_is_refused(tmp_path):
+def test_a_question_that_depends_on_itself_is_refused(tmp_path):
     test_dir = copy_of(tmp_path, "q1", "q4")
     path = tmp_path / "q1" / "question.json"
     edit(path, depends_on=["q1"])
     error = refused(test_dir)
     assert (error.path, error.field) == (str(path), "depends_on")
     assert "itself" in error.reason
-    edit(path, depends_on=["q99"])
-    error = refused(test_dir, ["q1"])
-    assert (error.path, error.field) == (str(path), "depends_on")
-    assert "'q99' is not a question" in error.reason
+
+
+def test_a_dependency_the_folder_lacks_is_none(tmp_path):
+    # a package of some questions (gradescope -q q1,q9) keeps q9's depends_on q6
+    test_dir = copy_of(tmp_path, "q1", "q4")
+    edit(tmp_path / "q1" / "question.json", depends_on=["q6"])
+    assert [q.id for q in discovery.discover(test_dir)] == ["q1", "q4"]
 
 
 def test_a_selection_that_builds_on_a_question_left_out_still_loads(tmp_path):
