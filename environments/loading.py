@@ -40,11 +40,15 @@ def resolve_agent_dir(agent_dir: str) -> str:
 
 
 def prepare(agent_dir: str) -> str:
-    """Install the classic names and put ``agent_dir`` first on ``sys.path``."""
+    """Install the classic names and put ``agent_dir`` last on ``sys.path``: the agent
+    files import the helpers beside them, but a file there named like a module of
+    Python or of an installed library (``heapq.py``, ``traceback.py``, ``numpy.py``)
+    never replaces it, for the framework or for agent code. (The agent files are
+    loaded by their paths, not through ``sys.path``.)"""
     classic.install()
     agent_dir = os.path.abspath(agent_dir)
     if agent_dir not in sys.path:
-        sys.path.insert(0, agent_dir)
+        sys.path.append(agent_dir)
     # Agent modules that an earlier folder provided must not leak into this one.
     for name in AGENT_FILES:
         module = sys.modules.get(name)

@@ -16,6 +16,8 @@ import csv
 import json
 import os
 import queue
+import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -27,7 +29,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from autograder import course
 from autograder.display import plural
 from autograder.errors import GraderError
-from autograder.paths import ROOT, find_agent_folder, shown
+from autograder.paths import AGENT_FILE_NAMES, ROOT, agent_files_in, find_agent_folder, shown
 
 HELP = "grade a folder of submissions into a CSV"
 
@@ -268,16 +270,40 @@ def submissions_in(folder: str) -> list[tuple[str, str]]:
 
 
 def _unpack(path: str, scratch: str) -> str:
+    """A submission's folder: ``path`` itself, or a zip unpacked into ``scratch`` within
+    the limits the worker's copy keeps (files, bytes of each and in all: a small zip
+    may unpack to gigabytes). Names written with backslashes (as some Windows tools
+    write them) are folders; a member that would land outside, or a symbolic link, is
+    left out."""
+    from autograder.sandbox.slot import MAX_FILE_BYTES, MAX_FILES, MAX_TOTAL_BYTES
+
     if os.path.isdir(path):
         return path
     target = os.path.join(scratch, "submission")
     os.makedirs(target)
+    files, room = 0, MAX_TOTAL_BYTES
     with zipfile.ZipFile(path) as archive:
         for member in archive.infolist():
-            name = os.path.normpath(member.filename)
-            if name.startswith(("..", "/")) or os.path.isabs(name):
+            name = os.path.normpath(member.filename.replace("\\", "/"))
+            if name.startswith(("..", "/")) or os.path.isabs(name) or name == ".":
                 continue  # no member may land outside the folder
-            archive.extract(member, target)
+            if stat.S_ISLNK(member.external_attr >> 16):
+                continue  # a link's target as a file's text would be graded as code
+            destination = os.path.join(target, name)
+            if member.is_dir() or member.filename.endswith("\\"):
+                os.makedirs(destination, exist_ok=True)
+                continue
+            if files >= MAX_FILES or member.file_size > min(MAX_FILE_BYTES, room):
+                continue
+            files, room = files + 1, room - member.file_size
+            try:
+                os.makedirs(os.path.dirname(destination), exist_ok=True)
+                with archive.open(member) as source, open(destination, "wb") as out:
+                    shutil.copyfileobj(source, out)  # zipfile stops at the declared size
+            except (OSError, zipfile.BadZipFile, EOFError, RuntimeError):
+                # a member over a file of the same name, corrupt, or encrypted: left out
+                if os.path.isfile(destination):
+                    os.unlink(destination)
     return target
 
 
@@ -290,8 +316,11 @@ def grade_submission(
         with tempfile.TemporaryDirectory() as scratch:
             folder = _unpack(path, scratch)
             folder = find_agent_folder(folder)
-            if not any(name.endswith(".py") for name in os.listdir(folder)):
-                row["status"] = "error: no agent files (.py) in the submission"
+            if not agent_files_in(folder):
+                row["status"] = (
+                    f"error: none of the agent files ({', '.join(AGENT_FILE_NAMES)}) "
+                    "in the submission"
+                )
             extra = ["-q", ",".join(questions)] if questions else []
             extra += ["--course", course_file or course.NONE]
             report = grade_folder(ROOT, folder, extra, timeout)

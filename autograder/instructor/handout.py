@@ -17,7 +17,7 @@ from autograder import course, discovery
 from autograder.errors import GraderError
 from autograder.instructor import assignment
 from autograder.instructor.batch import grade_folder
-from autograder.paths import REFERENCE_DIR, ROOT, shown
+from autograder.paths import AGENT_FILE_NAMES, REFERENCE_DIR, ROOT, shown
 
 HELP = "write and check the student distribution"
 
@@ -43,7 +43,7 @@ HANDOUT_SKIP = {
     "build",
     "dist",
 }
-AGENT_FILES = ("valueIterationAgents.py", "qlearningAgents.py", "analysis.py", "passiveAgents.py")
+AGENT_FILES = AGENT_FILE_NAMES  # the files students edit
 
 # Which of our questions each file serves (a course file renumbers them).
 FILE_QUESTIONS = {

@@ -34,14 +34,14 @@ from autograder.instructor.gradescope import (
     render,
     selected_questions,
 )
-from autograder.paths import shown
+from autograder.paths import AGENT_FILE_NAMES, shown
 
 HELP = "write an externally graded PrairieLearn question"
 DEFAULT_TIMEOUT_S = 300
 MARGIN_S = 15  # of PrairieLearn's limit, kept for starting Python and writing results
 OUTPUT_CHARS = 20000
 GRACE_S = 5  # of the budget, for the grader to write its reports after its own limit
-AGENT_FILES = ("valueIterationAgents.py", "qlearningAgents.py", "analysis.py", "passiveAgents.py")
+AGENT_FILES = AGENT_FILE_NAMES  # the files students edit
 
 
 def add_arguments(parser) -> None:

@@ -134,7 +134,14 @@ class Context:
         try:
             module = loading.load_agent_module(self.agent_dir, module_name)
         except loading.AgentFileMissing:
-            raise StudentError("file_not_found", f"file not found: {shown}") from None
+            message = f"file not found: {shown}"
+            found = _look_alikes(self.agent_dir, f"{module_name}.py")
+            if found:
+                message += (
+                    f"; the upload has {', '.join(found)}: upload {module_name}.py itself, "
+                    "with that name, beside the other agent files"
+                )
+            raise StudentError("file_not_found", message) from None
         except SyntaxError as error:
             line = f", line {error.lineno}" if error.lineno else ""
             text = f": {error.text.strip()}" if error.text else ""
@@ -150,6 +157,36 @@ class Context:
         result = function(*args)
         self.doing = None
         return result
+
+
+def _look_alikes(agent_dir: str, file_name: str, depth: int = 3, most: int = 5) -> list:
+    """Files of the upload that look meant as ``file_name`` (another case, a copy's
+    ``(1)``, an added ``.txt``, bytecode, the same name in a folder), as relative paths:
+    at most ``most``, each bounded, from the folders ``depth`` levels down."""
+    stem = file_name[: -len(".py")].casefold()
+    found, level = [], [""]
+    for _ in range(depth):
+        below = []
+        for relative in level:
+            try:
+                entries = sorted(os.scandir(os.path.join(agent_dir, relative)), key=_name)
+            except OSError:
+                continue
+            for entry in entries:
+                name = os.path.join(relative, entry.name)
+                if entry.is_dir(follow_symlinks=False):
+                    if not entry.name.startswith("."):
+                        below.append(name)
+                elif entry.name.casefold().startswith(stem) and name != file_name:
+                    found.append(_bounded(name, 100))
+                if len(found) >= most:
+                    return found
+        level = below
+    return found
+
+
+def _name(entry) -> str:
+    return entry.name
 
 
 def _resource_module(portable: bool):

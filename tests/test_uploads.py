@@ -1,0 +1,123 @@
+"""Submissions in the shapes students upload them: the agent files found wherever a zip
+put them, a file named like one of Python's modules that replaces nothing, and, when
+the agent files are not where they must be, a message that says what was uploaded."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import zipfile
+
+import pytest
+
+from autograder.instructor import batch
+from autograder.paths import AGENT_FILE_NAMES, find_agent_folder
+
+from .conftest import ROOT, posix_only, run_cli
+
+REFERENCE = os.path.join(ROOT, "reference")
+
+
+def agent_files(folder) -> None:
+    os.makedirs(folder, exist_ok=True)
+    for name in AGENT_FILE_NAMES:
+        shutil.copy(os.path.join(REFERENCE, name), folder)
+
+
+def graded(folder, questions="q1,q12"):
+    done = run_cli("--student-dir", folder, "-q", questions, "--json", "-")
+    return done, json.loads(done.stdout)
+
+
+def messages(report) -> str:
+    return "\n".join(t["message"] for q in report["questions"] for t in q["tests"])
+
+
+@pytest.mark.parametrize(
+    "where, stray",
+    [
+        ("myproject/student", None),  # the project zipped with its folders
+        ("student", "test.py"),  # a file of the student's own beside the folder
+        ("student", "tests/test_mine.py"),
+    ],
+)
+def test_the_agent_files_are_found_below_the_upload(tmp_path, where, stray):
+    upload = tmp_path / "upload"
+    agent_files(upload / where)
+    if stray:
+        (upload / stray).parent.mkdir(parents=True, exist_ok=True)
+        (upload / stray).write_text("print('mine')\n")
+    assert find_agent_folder(str(upload)) == str(upload / where)
+    done, report = graded(upload)
+    assert done.returncode == 0, messages(report)
+    assert report["score"] == report["max_score"] == 8
+
+
+def test_two_folders_of_agent_files_are_named_not_chosen(tmp_path):
+    upload = tmp_path / "upload"
+    agent_files(upload / "a")
+    agent_files(upload / "b")
+    assert find_agent_folder(str(upload)) == str(upload)
+    done, report = graded(upload, "q1")
+    assert done.returncode == 1
+    assert "the upload has a/valueIterationAgents.py, b/valueIterationAgents.py" in messages(report)
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["valueIterationAgents (1).py", "ValueIterationAgents.py", "valueIterationAgents.py.txt"],
+)
+def test_a_file_not_found_names_the_file_that_looks_meant(tmp_path, name):
+    upload = tmp_path / "upload"
+    agent_files(upload)
+    os.rename(upload / "valueIterationAgents.py", upload / name)
+    done, report = graded(upload, "q1")
+    assert done.returncode == 1
+    assert f"the upload has {name}: upload valueIterationAgents.py itself" in messages(report)
+
+
+@posix_only
+def test_a_folder_that_is_a_symbolic_link_is_left_out_not_a_grader_error(tmp_path):
+    outside = tmp_path / "outside"
+    agent_files(outside)
+    upload = tmp_path / "upload"
+    upload.mkdir()
+    os.symlink(outside, upload / "proj")
+    done, report = graded(upload, "q1")
+    assert done.returncode == 1, done.stderr
+    assert "proj (a symbolic link, not followed)" in json.dumps(report["notes"])
+
+
+@pytest.mark.parametrize(
+    "module, source",
+    [("heapq", "raise RuntimeError('my heapq')\n"), ("traceback", "VALUE = 1\n")],
+)
+def test_a_file_named_like_a_python_module_replaces_nothing(tmp_path, module, source):
+    upload = tmp_path / "upload"
+    agent_files(upload)
+    (upload / f"{module}.py").write_text(source)
+    done, report = graded(upload, "q1")
+    assert done.returncode == 0, messages(report)  # util's queue is Python's heapq
+    vi = upload / "valueIterationAgents.py"
+    code = vi.read_text().replace(
+        "    def computeQValueFromValues(self, state, action):\n",
+        "    def computeQValueFromValues(self, state, action):\n        1 / 0\n",
+    )
+    vi.write_text(code)
+    done, report = graded(upload, "q1")
+    assert done.returncode == 1
+    assert "ZeroDivisionError" in messages(report)
+    assert "valueIterationAgents.py, line" in messages(report)  # traceback is Python's
+
+
+def test_a_zip_unpacks_within_the_copys_limits_and_with_windows_names(tmp_path):
+    archive = tmp_path / "upload.zip"
+    with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as upload:
+        for name in AGENT_FILE_NAMES:
+            upload.write(os.path.join(REFERENCE, name), "student\\" + name)
+        upload.writestr("zeros.bin", b"\0" * (20 << 20))  # 20 KB zipped, 20 MB unzipped
+    folder = batch._unpack(str(archive), str(tmp_path / "scratch"))
+    assert not os.path.exists(os.path.join(folder, "zeros.bin"))
+    assert find_agent_folder(folder) == os.path.join(folder, "student")
+    assert sorted(os.listdir(os.path.join(folder, "student"))) == sorted(AGENT_FILE_NAMES)
