@@ -64,13 +64,23 @@ def bounded(text, limit: int = TEXT_LIMIT) -> str:
 def error_message(error: dict, hint: str = "") -> str:
     """The worker's error in a paragraph: the message, a hint, the student's frames."""
     message = bounded(error.get("message") or "the agent failed")
-    hint = hint or python2.hint(message) or ""  # a classic file of the Python 2 years
+    hint = hint or python2.hint(message) or _missing_agent_file(message) or ""
     if hint:
         message += f"\nhint: {hint}"
     trace = error.get("traceback")
     if trace:
         message += "\n" + bounded(trace)
     return message
+
+
+def _missing_agent_file(message: str) -> str:
+    """The hint for an agent file that imports another the upload lacks."""
+    from autograder.paths import AGENT_FILE_NAMES
+
+    for name in AGENT_FILE_NAMES:
+        if message.startswith(f"ModuleNotFoundError: No module named '{name[:-3]}'"):
+            return f"one of your files imports {name[:-3]}: upload {name} too"
+    return ""
 
 
 ENVELOPE = {

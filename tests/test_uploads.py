@@ -121,3 +121,14 @@ def test_a_zip_unpacks_within_the_copys_limits_and_with_windows_names(tmp_path):
     assert not os.path.exists(os.path.join(folder, "zeros.bin"))
     assert find_agent_folder(folder) == os.path.join(folder, "student")
     assert sorted(os.listdir(os.path.join(folder, "student"))) == sorted(AGENT_FILE_NAMES)
+
+
+def test_an_agent_file_that_imports_one_not_uploaded_says_which_to_upload(tmp_path):
+    upload = tmp_path / "upload"
+    upload.mkdir()
+    shutil.copy(os.path.join(REFERENCE, "passiveAgents.py"), upload)  # builds on q-learning
+    done, report = graded(upload, "q12")
+    assert done.returncode == 1
+    assert "hint: one of your files imports qlearningAgents: upload qlearningAgents.py too" in (
+        messages(report)
+    )
