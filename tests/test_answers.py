@@ -345,7 +345,7 @@ def test_a_gradebook_row_with_a_test_not_graded_says_so(monkeypatch, tmp_path):
         ],
     }
     monkeypatch.setattr(batch, "grade_folder", lambda *args, **kwargs: report)
-    (tmp_path / "agent.py").write_text("")
+    (tmp_path / "valueIterationAgents.py").write_text("")
     row = batch.grade_submission("alice", str(tmp_path), None, 60)
     assert row["total"] == 5.0
     assert row["status"] == "error: 1 test not graded (a grader error, not the submission's)"
