@@ -7,7 +7,10 @@ own code (:mod:`autograder.kinds._planning`): value iteration with those paramet
 then the greedy policy followed from the start *without* noise. The test checks where
 the path goes (``reach``: an exit, or ``null`` for "no exit at all") and whether it passes
 next to the cliff (``risk``: true, it must touch one of ``risky_cells``; false, it must
-touch none). Where actions tie, every choice among them must do what is asked.
+touch none). Where actions tie (within 1e-9), the walk takes the first of them in the
+grid's order (north, west, south, east), as the classic's ``argMax`` does (design note
+37); the generator accepts a reference answer only if every choice among ties does what
+is asked.
 
 A question whose answer is 'NOT POSSIBLE' stores only the SHA-256 of that answer
 (``not_possible_sha256``), never the answer in plain text. For such a question a pair
