@@ -269,6 +269,8 @@ def _main(argv: list[str] | None, started: float | None = None) -> int:
     _Parser.test_dir = _peek_test_dir(argv)
     args = parser.parse_args(argv)
     try:
+        if args.list and args.about is not None:
+            raise GraderError("--list and --about: give one of them")
         if args.list:
             return _list(args)
         if args.about is not None:
@@ -356,13 +358,12 @@ def _about(args) -> int:
         sys.stdout.write(writeup.to_terminal(found))
         return EXIT_PASSED
     ids = discovery.question_ids(test_dir)
-    if args.about not in ids:
+    about = discovery.known_id(args.about, ids)  # Q6 is q6, as with -q
+    if about not in ids:
         raise GraderError(f"no question {args.about!r}; the questions: {' '.join(ids)}")
-    found = writeup.load(test_dir, args.about)
+    found = writeup.load(test_dir, about)
     if found is None:
-        raise GraderError(
-            "this question has no write-up", shown(writeup.path_of(test_dir, args.about))
-        )
+        raise GraderError("this question has no write-up", shown(writeup.path_of(test_dir, about)))
     sys.stdout.write(writeup.to_terminal(found))
     return EXIT_PASSED
 

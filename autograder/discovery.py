@@ -315,7 +315,7 @@ def discover(
         )
     by_id = {os.path.basename(folder): folder for folder in folders}
     if only:
-        only = [_known_id(qid, by_id) for qid in only]
+        only = [known_id(qid, by_id) for qid in only]
         unknown = [qid for qid in only if qid not in by_id]
         if unknown:
             raise GraderError(
@@ -381,7 +381,7 @@ def _check_dependencies(questions, by_id: dict[str, str], known) -> None:
                 )
 
 
-def _known_id(name: str, ids) -> str:
+def known_id(name: str, ids) -> str:
     """``name`` as the question id it means, in any case (``Q1`` is ``q1``)."""
     if name in ids:
         return name

@@ -231,12 +231,19 @@ def test_an_unknown_question_lists_the_questions(cli):
         (["-q", " , "], "-q names no question; the questions are q1, q2"),
         (["--about", ""], "no question ''; the questions: q1"),
         (["--student-dir", "README.md"], "README.md: --student-dir names a file"),
+        (["--list", "--about", "q1"], "--list and --about: give one of them"),
     ],
 )
 def test_an_empty_selection_or_a_file_for_a_folder_is_refused(cli, args, says):
     result = cli(*args)
     assert result.returncode == 2, result.stdout
     assert says in result.stderr and "Grading" not in result.stdout
+
+
+def test_about_takes_a_question_in_any_case(cli):
+    result = cli("--about", "Q6")
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("q6: Q-learning")
 
 
 def test_list(cli):
