@@ -284,9 +284,47 @@ def _main(argv: list[str] | None, started: float | None = None) -> int:
         return _grade(args, started)
     except GraderError as error:
         print(f"rlgrade: {error.describe()}", file=sys.stderr)
-        if getattr(args, "gradescope", None):
-            _gradescope_error(args.gradescope, error.describe())
+        _error_reports(args, error.describe())
         return EXIT_ERROR
+
+
+def _error_reports(args, reason: str) -> None:
+    """Every report asked for, when grading could not run: what it could not do, and
+    nothing graded (a CI job reading the JSON or JUnit file finds the reason there)."""
+    if getattr(args, "gradescope", None):
+        _gradescope_error(args.gradescope, reason)
+    wanted = [(flag, getattr(args, flag, None)) for flag in ("json", "junit", "markdown", "html")]
+    wanted = [(flag, path) for flag, path in wanted if path]
+    if not wanted:
+        return
+    from autograder import report
+    from autograder.results import Report
+
+    empty = Report(questions=[], duration_s=0.0, notes=[f"not graded: {reason}"])
+    writers = {
+        "json": report.write_json,
+        "junit": lambda _empty, path: report.write_text(path, _junit_error(reason)),
+        "markdown": report.write_markdown,
+        "html": report.write_html,
+    }
+    for flag, path in wanted:
+        try:
+            writers[flag](empty, path)
+        except OSError:
+            pass  # the path itself may be what went wrong: stderr says so
+
+
+def _junit_error(reason: str) -> str:
+    """JUnit XML of a grade that could not run: one test in error, with the reason."""
+    from xml.etree import ElementTree
+
+    from autograder.display import printable
+
+    suites = ElementTree.Element("testsuites", tests="1", failures="0", errors="1", time="0")
+    suite = ElementTree.SubElement(suites, "testsuite", name="rlgrade", tests="1", errors="1")
+    case = ElementTree.SubElement(suite, "testcase", classname="rlgrade", name="grading")
+    ElementTree.SubElement(case, "error", message=printable(reason)).text = printable(reason)
+    return ElementTree.tostring(suites, encoding="unicode", xml_declaration=True) + "\n"
 
 
 def _gradescope_error(path: str, reason: str) -> None:

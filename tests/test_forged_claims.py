@@ -175,3 +175,25 @@ def test_the_framework_raises_student_errors_of_known_classes_only():
                         made |= set(re.findall(r'StudentError\(\s*"([a-z_]+)"', handle.read()))
     assert made and made <= STUDENT_ERROR_CLASSES
     assert "framework" not in STUDENT_ERROR_CLASSES
+
+
+def test_every_report_says_why_when_grading_cannot_run(tmp_path):
+    from xml.etree import ElementTree
+
+    tests = tmp_path / "tests" / "q1"
+    tests.mkdir(parents=True)
+    shutil.copy(os.path.join(ROOT, "test_cases", "q1", "question.json"), tests)
+    (tests / "01-broken.json").write_text('{"schema": "rlgrade.test/1", "kind": "value_iteration"}')
+    out = {name: tmp_path / name for name in ("r.json", "r.xml", "r.md", "r.html", "gs.json")}
+    done = run_cli(
+        "--student-dir", REFERENCE, "--test-dir", tmp_path / "tests",
+        "--json", out["r.json"], "--junit", out["r.xml"], "--markdown", out["r.md"],
+        "--html", out["r.html"], "--gradescope", out["gs.json"],
+    )  # fmt: skip
+    assert done.returncode == 2
+    why = "01-broken.json: field environment: is required but missing"
+    assert why in done.stderr
+    assert why in json.loads(out["r.json"].read_text())["notes"][0]
+    assert why in ElementTree.parse(out["r.xml"]).getroot().find(".//error").get("message")
+    assert why in json.loads(out["gs.json"].read_text())["output"]
+    assert why in out["r.md"].read_text() and out["r.html"].exists()
