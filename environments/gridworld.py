@@ -154,6 +154,14 @@ def load_grid(name_or_path: str):
     )
 
 
+def _checked_noise(noise) -> float:
+    """``noise`` as a float; a ValueError unless it is a probability (NaN is not)."""
+    value = float(noise)
+    if not 0.0 <= value <= 1.0:
+        raise ValueError(f"noise must be a probability from 0 to 1, not {noise!r}")
+    return value
+
+
 class Gridworld(_mdp.MarkovDecisionProcess):
     """A gridworld MDP.
 
@@ -170,7 +178,7 @@ class Gridworld(_mdp.MarkovDecisionProcess):
         self.rows = parse_grid(rows, self.source)
         self.height = len(self.rows)
         self.width = len(self.rows[0])
-        self.noise = float(noise)
+        self.noise = _checked_noise(noise)
         self.livingReward = float(living_reward)
         self._start = None
         cells = []
@@ -205,7 +213,7 @@ class Gridworld(_mdp.MarkovDecisionProcess):
 
     # -- the classic setters -------------------------------------------------------
     def setNoise(self, noise):
-        self.noise = float(noise)
+        self.noise = _checked_noise(noise)
         self._transitions.clear()
 
     def setLivingReward(self, reward):
