@@ -8,7 +8,10 @@ contract's shape) and ``--save PNG`` (values, policy arrows, Q-value triangles).
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
+import math
+import os
 import random
 import sys
 
@@ -20,6 +23,44 @@ VALUE_AGENTS = {
     "asynchvalue": "AsynchronousValueIterationAgent",
     "priosweepvalue": "PrioritizedSweepingValueIterationAgent",
 }
+# An episode stops after this many steps, so that no policy can run forever.
+STEP_LIMIT = 10_000
+# The picture formats --save writes (matplotlib picks the format by the extension).
+PICTURE_EXTENSIONS = (".png", ".svg", ".pdf")
+
+
+class AgentProblem(Exception):
+    """Agent code that does not do what the runner needs; the message names the file."""
+
+
+def _whole(minimum: int):
+    def whole(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a whole number, not {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be {minimum} or more, not {text!r}")
+        return value
+
+    return whole
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, not {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, not {text!r}")
+    return value
+
+
+def _fraction(text: str) -> float:
+    value = _number(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number from 0 to 1, not {text!r}")
+    return value
 
 
 def build_parser():
@@ -36,25 +77,59 @@ def build_parser():
         help="the agent (default: random)",
     )
     parser.add_argument(
-        "-i", "--iterations", type=int, default=10, help="value iteration rounds (default 10)"
+        "-i",
+        "--iterations",
+        type=_whole(0),
+        default=10,
+        help="value iteration rounds, 0 or more (default 10)",
     )
-    parser.add_argument("-k", "--episodes", type=int, default=1, help="episodes to run (default 1)")
+    parser.add_argument(
+        "-k",
+        "--episodes",
+        type=_whole(0),
+        default=1,
+        help="episodes to run (default 1); 0 only with a value agent: its values, no episodes",
+    )
     parser.add_argument(
         "-g",
         "--grid",
         default="BookGrid",
         help="a layout (" + ", ".join(gw.LAYOUTS) + ") or a grid file",
     )
-    parser.add_argument("-d", "--discount", type=float, default=0.9)
-    parser.add_argument("-n", "--noise", type=float, default=0.2)
     parser.add_argument(
-        "-r", "--livingReward", "--living-reward", dest="living_reward", type=float, default=0.0
+        "-d", "--discount", type=_fraction, default=0.9, help="from 0 to 1 (default 0.9)"
     )
     parser.add_argument(
-        "-e", "--epsilon", type=float, default=0.3, help="exploration rate of the Q-learning agent"
+        "-n",
+        "--noise",
+        type=_fraction,
+        default=0.2,
+        help="chance of slipping sideways, from 0 to 1 (default 0.2)",
     )
     parser.add_argument(
-        "-l", "--learningRate", "--learning-rate", dest="learning_rate", type=float, default=0.5
+        "-r",
+        "--livingReward",
+        "--living-reward",
+        dest="living_reward",
+        type=_number,
+        default=0.0,
+        help="reward of every non-exit step (default 0)",
+    )
+    parser.add_argument(
+        "-e",
+        "--epsilon",
+        type=_fraction,
+        default=0.3,
+        help="exploration rate of the Q-learning agent, from 0 to 1 (default 0.3)",
+    )
+    parser.add_argument(
+        "-l",
+        "--learningRate",
+        "--learning-rate",
+        dest="learning_rate",
+        type=_fraction,
+        default=0.5,
+        help="learning rate of the Q-learning agent, from 0 to 1 (default 0.5)",
     )
     parser.add_argument("-q", "--quiet", action="store_true", help="no step-by-step output")
     parser.add_argument(
@@ -67,11 +142,56 @@ def build_parser():
     )
     parser.add_argument("--seed", type=int, default=None, help="seed for the episodes")
     parser.add_argument("--json", metavar="PATH", help="write values, Q-values and policy")
-    parser.add_argument("--save", metavar="PNG", help="draw values, policy and Q-values")
+    parser.add_argument(
+        "--save",
+        metavar="PNG",
+        help="draw values, policy and Q-values (" + ", ".join(PICTURE_EXTENSIONS) + ")",
+    )
     parser.add_argument(
         "--html", metavar="PATH", help="write a page that replays the iterations or the learning"
     )
     return parser
+
+
+OUTPUT_FLAGS = (("--json", "json"), ("--html", "html"), ("--save", "save"))
+
+
+def check_args(parser, args) -> None:
+    """Usage errors (exit 2) that argparse cannot see alone, before anything runs."""
+    if args.episodes == 0 and args.agent not in VALUE_AGENTS:
+        parser.error(
+            f"argument -k/--episodes: the {args.agent} agent needs 1 episode or more "
+            "(0 is for the value agents: their values, no episodes)"
+        )
+    if args.agent != "random":
+        from environments import loading
+
+        folder = loading.resolve_agent_dir(args.agent_dir)
+        if not os.path.isdir(folder):
+            parser.error(f"argument --agent-dir: no folder {folder}")
+    seen: dict = {}
+    for flag, name in OUTPUT_FLAGS:
+        path = getattr(args, name)
+        if path is None:
+            continue
+        if args.agent == "random":
+            parser.error(f"argument {flag}: the random agent has no values to write or draw")
+        if path == "" or os.path.isdir(path):
+            parser.error(f"argument {flag}: {path!r} is a folder, not a file name")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            parser.error(f"argument {flag}: no folder {folder} to write {path} in")
+        if not os.access(folder, os.W_OK):
+            parser.error(f"argument {flag}: cannot write in the folder {folder}")
+        if name == "save" and os.path.splitext(path)[1].lower() not in PICTURE_EXTENSIONS:
+            parser.error(
+                f"argument --save: cannot draw {path}: the picture is written as "
+                f"{', '.join(PICTURE_EXTENSIONS[:-1])} or {PICTURE_EXTENSIONS[-1]}; "
+                "end the name with one of them"
+            )
+        same = seen.setdefault(os.path.realpath(path), flag)
+        if same != flag:
+            parser.error(f"argument {flag}: {path} is also the file of {same}")
 
 
 class RandomAgent:
@@ -91,16 +211,35 @@ def make_agent(args, mdp, environment, rng):
     if args.agent == "random":
         return RandomAgent(mdp.getPossibleActions, rng)
     if args.agent == "q":
-        module = loading.load_agent_module(agent_dir, "qlearningAgents")
-        return module.QLearningAgent(
+        cls = agent_class(agent_dir, "qlearningAgents", "QLearningAgent")
+        return cls(
             actionFn=environment.getPossibleActions,
             gamma=args.discount,
             alpha=args.learning_rate,
             epsilon=args.epsilon,
         )
-    module = loading.load_agent_module(agent_dir, "valueIterationAgents")
-    cls = getattr(module, VALUE_AGENTS[args.agent])
+    cls = agent_class(agent_dir, "valueIterationAgents", VALUE_AGENTS[args.agent])
     return cls(mdp, args.discount, args.iterations)
+
+
+def agent_class(agent_dir: str, module_name: str, class_name: str):
+    """The class ``class_name`` of the agent file ``module_name``.py."""
+    from environments import loading
+
+    module = loading.load_agent_module(agent_dir, module_name)
+    cls = getattr(module, class_name, None)
+    if not isinstance(cls, type):
+        raise AgentProblem(f"{module.__file__} defines no class {class_name}")
+    return cls
+
+
+def _method_place(agent, name: str) -> str:
+    """ " (file, line N)" where the agent's method ``name`` is defined, or ""."""
+    try:
+        method = getattr(type(agent), name)
+        return f" ({inspect.getsourcefile(method)}, line {inspect.getsourcelines(method)[1]})"
+    except (AttributeError, OSError, TypeError):
+        return ""
 
 
 def run_episode(agent, environment, discount, number, say, on_step=None):
@@ -112,14 +251,23 @@ def run_episode(agent, environment, discount, number, say, on_step=None):
     environment.reset()
     total, weight = 0.0, 1.0
     say(f"Episode {number}, starting in {environment.getCurrentState()}")
+    steps = 0
     while True:
         state = environment.getCurrentState()
         actions = environment.getPossibleActions(state)
         if not actions:
             break
+        if steps == STEP_LIMIT:
+            print(f"Episode {number} stopped at the step limit of {STEP_LIMIT} steps")
+            break
+        steps += 1
         action = agent.getAction(state)
         if action not in actions:
-            raise ValueError(f"the agent chose {action!r} in {state!r}; legal: {actions}")
+            raise AgentProblem(
+                f"{type(agent).__name__}.getAction{_method_place(agent, 'getAction')} "
+                f"returned {action!r} in the state {state!r}; the legal actions there are "
+                + ", ".join(map(str, actions))
+            )
         nextState, reward = environment.doAction(action)
         say(f"  {state!s:>9} --{action}--> {nextState!s:<16} reward {reward:g}")
         if learning:
@@ -162,10 +310,8 @@ def value_frames(args, mdp, limit: int = 101) -> list:
     from environments import loading
     from environments.html import grid_frame
 
-    module = loading.load_agent_module(
-        loading.resolve_agent_dir(args.agent_dir), "valueIterationAgents"
-    )
-    cls = getattr(module, VALUE_AGENTS[args.agent])
+    agent_dir = loading.resolve_agent_dir(args.agent_dir)
+    cls = agent_class(agent_dir, "valueIterationAgents", VALUE_AGENTS[args.agent])
     counts = list(range(args.iterations + 1))
     if len(counts) > limit:
         counts = sorted({round(i * args.iterations / (limit - 1)) for i in range(limit)})
@@ -181,7 +327,9 @@ def value_frames(args, mdp, limit: int = 101) -> list:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_args(parser, args)
     from environments import bootstrap
 
     if not bootstrap.set_up("gridworld"):
@@ -208,7 +356,7 @@ def main(argv=None) -> int:
             return 2
         if isinstance(error, util.NotDefinedError):
             print(f"gridworld: {error}; write it first", file=sys.stderr)
-        elif isinstance(error, AgentFileMissing):
+        elif isinstance(error, (AgentFileMissing, AgentProblem, OutputFailed)):
             print(f"gridworld: {error}", file=sys.stderr)
         else:
             import traceback
@@ -218,7 +366,13 @@ def main(argv=None) -> int:
             if isinstance(error, SyntaxError):
                 text, where = error.msg, f"{error.filename}, line {error.lineno}"
             else:
-                frame = traceback.extract_tb(error.__traceback__)[-1]
+                # The innermost line of the agent's files, not of a library it called.
+                from environments.loading import resolve_agent_dir
+
+                folder = resolve_agent_dir(args.agent_dir) + os.sep
+                frames = traceback.extract_tb(error.__traceback__)
+                ours = [f for f in frames if os.path.abspath(f.filename).startswith(folder)]
+                frame = (ours or frames)[-1]
                 text, where = str(error), f"{frame.filename}, line {frame.lineno}"
             print(
                 f"gridworld: the agent raised {type(error).__name__}: {text} ({where})",
@@ -263,9 +417,7 @@ def _run(args, mdp, environment, rng) -> int:
     if returns:
         print(f"Average return over {len(returns)} episodes: {sum(returns) / len(returns):.4f}")
     if not has_values:
-        if args.json or args.save:
-            print("gridworld: the random agent has no values to write or draw", file=sys.stderr)
-        return 0
+        return 0  # the random agent (check_args refuses its output flags)
     values, qvalues, policy = collect(agent, mdp)
     if args.agent == "q":
         print(
@@ -277,24 +429,73 @@ def _run(args, mdp, environment, rng) -> int:
             )
         )
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
+    outputs = []  # (path, write(path), what to print once it is saved)
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump(contract_json(mdp, values, qvalues, policy), handle, indent=1)
-            handle.write("\n")
+
+        def write_json(path):
+            with open(path, "w", encoding="utf-8") as handle:
+                json.dump(contract_json(mdp, values, qvalues, policy), handle, indent=1)
+                handle.write("\n")
+
+        outputs.append((args.json, write_json, None))
     if args.html:
         from environments import html
 
         if args.agent != "q":
             frames = value_frames(args, mdp)
-        html.gridworld_page(mdp, frames, f"{args.agent} agent on {mdp.source}", args.html)
-        print(f"saved {args.html} ({len(frames)} frames)")
+        title = f"{args.agent} agent on {mdp.source}"
+        outputs.append(
+            (
+                args.html,
+                lambda path: html.gridworld_page(mdp, frames, title, path),
+                f"saved {args.html} ({len(frames)} frames)",
+            )
+        )
     if args.save:
         from environments import render
 
         title = f"{args.agent} agent on {mdp.source}"
-        render.draw_gridworld(mdp, values, qvalues, policy, title=title, path=args.save)
-        print(f"saved {args.save}")
+        outputs.append(
+            (
+                args.save,
+                lambda path: render.draw_gridworld(
+                    mdp, values, qvalues, policy, title=title, path=path
+                ),
+                f"saved {args.save}",
+            )
+        )
+    write_outputs(outputs)
+    for _, _, saved in outputs:
+        if saved:
+            print(saved)
     return 0
+
+
+class OutputFailed(Exception):
+    """An output file that could not be written (not the agent's fault)."""
+
+
+def write_outputs(outputs) -> None:
+    """Write every output to a temporary file beside it, then rename them all into place:
+    a failure leaves no output file, whole or partial."""
+    temps = []
+    try:
+        for path, write, _ in outputs:
+            folder, name = os.path.split(os.path.abspath(path))
+            base, extension = os.path.splitext(name)
+            # The extension stays last: matplotlib picks the picture format by it.
+            temp = os.path.join(folder, f".{base}.{os.getpid()}.partial{extension}")
+            temps.append(temp)
+            try:
+                write(temp)
+            except OSError as error:
+                raise OutputFailed(f"cannot write {path}: {error.strerror or error}") from None
+        for (path, _, _), temp in zip(outputs, temps):
+            os.replace(temp, path)
+    finally:
+        for temp in temps:
+            if os.path.exists(temp):
+                os.remove(temp)
 
 
 if __name__ == "__main__":
