@@ -10,9 +10,99 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import sys
 import time
+
+# Extensions that matplotlib's Agg backend writes for a still picture.
+PICTURE_EXTENSIONS = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
+FILM_EXTENSIONS = (".gif",)
+
+
+def count(text: str) -> int:
+    """An argparse type: a whole number, at least 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{value} is not at least 1")
+    return value
+
+
+def fraction(text: str) -> float:
+    """An argparse type: a number from 0 to 1 (a rate or a probability)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:  # also refuses nan
+        raise argparse.ArgumentTypeError(f"{text} is not a number from 0 to 1")
+    return value
+
+
+def check_outputs(fail, outputs) -> None:
+    """Call ``fail(message)`` for the first output path that cannot be written.
+
+    ``outputs`` holds ``(flag, path, extensions)``; a path of None is skipped,
+    ``extensions`` (lower case, with the dot) None accepts any name. Checked before a
+    run, so that a bad path costs no time and leaves no other output behind."""
+    seen = {}
+    for flag, path, extensions in outputs:
+        if path is None:
+            continue
+        if not path:
+            fail(f"{flag}: the path is empty")
+        if os.path.isdir(path):
+            fail(f"{flag} {path}: that is a folder; give the path of a file to write")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            fail(f"{flag} {path}: there is no folder {folder}; create it first")
+        if not os.access(folder, os.W_OK) or (
+            os.path.exists(path) and not os.access(path, os.W_OK)
+        ):
+            fail(f"{flag} {path}: cannot be written (no permission)")
+        if extensions is not None and os.path.splitext(path)[1].lower() not in extensions:
+            fail(f"{flag} {path}: give a name ending in {' or '.join(extensions)}")
+        key = os.path.realpath(path)
+        if key in seen:
+            fail(f"{flag} {path}: {seen[key]} writes the same file")
+        seen[key] = flag
+
+
+def agent_place(error: BaseException) -> str:
+    """Where agent code failed: "file, line N" of the deepest frame outside this
+    package (the agent's file, not the framework it called), else the deepest frame."""
+    import traceback
+
+    if isinstance(error, SyntaxError) and error.filename:
+        return f"{error.filename}, line {error.lineno}"
+    frames = traceback.extract_tb(error.__traceback__)
+    if not frames:
+        return ""
+    package = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    outside = [f for f in frames if not os.path.abspath(f.filename).startswith(package)]
+    frame = (outside or frames)[-1]
+    return f"{frame.filename}, line {frame.lineno}"
+
+
+def describe_agent_error(error: BaseException) -> list[str]:
+    """The lines that report agent code failing: what it raised, where, and a hint when
+    the error looks like Python 2."""
+    from environments.python2 import hint_for
+
+    text = error.msg if isinstance(error, SyntaxError) else str(error)
+    place = agent_place(error)
+    lines = [f"the agent raised {type(error).__name__}: {text}" + (f" ({place})" if place else "")]
+    hint = hint_for(error)
+    if hint:
+        lines.append(hint)
+    return lines
+
+
+class IllegalAction(Exception):
+    """The agent chose an action the crawler cannot take."""
 
 
 def build_parser():
@@ -20,11 +110,13 @@ def build_parser():
         prog="python -m environments.crawler",
         description="Train a Q-learning agent on the simulated crawler robot (pymunk).",
     )
-    parser.add_argument("--steps", type=int, default=5000, help="training actions (5000)")
+    parser.add_argument("--steps", type=count, default=5000, help="training actions (5000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the agent's randomness")
-    parser.add_argument("--epsilon", type=float, default=0.5)
-    parser.add_argument("--alpha", type=float, default=0.8)
-    parser.add_argument("--discount", type=float, default=0.9)
+    parser.add_argument(
+        "--epsilon", type=fraction, default=0.5, help="exploration rate, 0 to 1 (0.5)"
+    )
+    parser.add_argument("--alpha", type=fraction, default=0.8, help="learning rate, 0 to 1 (0.8)")
+    parser.add_argument("--discount", type=fraction, default=0.9, help="discount, 0 to 1 (0.9)")
     parser.add_argument(
         "--invert-reward", action="store_true", help="reward moving backwards instead of forwards"
     )
@@ -35,14 +127,14 @@ def build_parser():
     )
     parser.add_argument(
         "--eval-actions",
-        type=int,
+        type=count,
         default=100,
         help="greedy actions to measure the learned velocity (100)",
     )
     parser.add_argument(
         "--curve-every",
-        type=int,
-        default=0,
+        type=count,
+        default=None,
         help="steps per point of the learning curve (default: steps / 50)",
     )
     parser.add_argument("--json", metavar="PATH", help="write steps, velocity and curve")
@@ -51,7 +143,7 @@ def build_parser():
     parser.add_argument(
         "--html", metavar="PATH", help="write a page that replays the greedy robot and the curve"
     )
-    parser.add_argument("--gif-actions", type=int, default=40, help="actions filmed (40)")
+    parser.add_argument("--gif-actions", type=count, default=40, help="actions filmed (40)")
     return parser
 
 
@@ -79,11 +171,22 @@ class Progress:
             self.stream.write("\n")
 
 
+def legal(environment, state, action, method: str):
+    """``action`` when the crawler can take it in ``state``, else :class:`IllegalAction`."""
+    actions = environment.getPossibleActions(state)
+    if action not in actions:
+        raise IllegalAction(
+            f"{method} returned {action!r} in state {state!r}, which is not a legal action "
+            f"(legal: {', '.join(map(repr, actions))})"
+        )
+    return action
+
+
 def train(agent, environment, steps: int, curve_every: int, progress=None):
     curve, window = [], 0.0
     for step in range(1, steps + 1):
         state = environment.getCurrentState()
-        action = agent.getAction(state)
+        action = legal(environment, state, agent.getAction(state), "getAction")
         next_state, reward = environment.doAction(action)
         agent.observeTransition(state, action, next_state, reward)
         window += reward
@@ -99,7 +202,7 @@ def greedy_run(agent, environment, actions: int, film=None) -> float:
     start = environment.crawlingRobot.x
     for index in range(actions):
         state = environment.getCurrentState()
-        action = agent.getPolicy(state)
+        action = legal(environment, state, agent.getPolicy(state), "getPolicy")
         if film is not None:
             next_state = environment.states.next_state(state, action)
             environment.crawlingRobot.command(
@@ -133,7 +236,7 @@ def record_frames(agent, actions: int) -> list:
     snapshot(environment.crawlingRobot, "start")
     for _ in range(actions):
         state = environment.getCurrentState()
-        action = agent.getPolicy(state)
+        action = legal(environment, state, agent.getPolicy(state), "getPolicy")
         next_state = environment.states.next_state(state, action)
         environment.crawlingRobot.command(
             next_state, frames=3, on_frame=lambda robot, a=action: snapshot(robot, a)
@@ -143,28 +246,46 @@ def record_frames(agent, actions: int) -> list:
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_outputs(
+        parser.error,
+        [
+            ("--json", args.json, None),
+            ("--plot", args.plot, PICTURE_EXTENSIONS),
+            ("--html", args.html, None),
+            ("--gif", args.gif, FILM_EXTENSIONS),
+        ],
+    )
     from environments import bootstrap
 
     if not bootstrap.set_up("crawler"):
         return 2
+    written: list = []
     try:
-        return _run(args)
-    except Exception as error:
-        from environments.python2 import hint_for
-
+        return _run(args, written)
+    except Exception as error:  # agent code: one paragraph naming its file, no traceback
+        for path in written:  # no partial outputs
+            if os.path.isfile(path):
+                os.remove(path)
         name = bootstrap.missing_dependency(error)
         if name is not None:
             print(f"crawler: {bootstrap.not_installed(name, error)}", file=sys.stderr)
             return 2
-        if hint_for(error) is None:
-            raise
-        print(f"crawler: the agent raised {type(error).__name__}: {error}", file=sys.stderr)
-        print(f"crawler: {hint_for(error)}", file=sys.stderr)
+        if isinstance(error, IllegalAction):
+            from environments import loading
+
+            path = os.path.join(loading.resolve_agent_dir(args.agent_dir), "qlearningAgents.py")
+            print(f"crawler: QLearningAgent of {path}: {error}", file=sys.stderr)
+            return 1
+        for line in describe_agent_error(error):
+            print(f"crawler: {line}", file=sys.stderr)
         return 1
 
 
-def _run(args) -> int:
+def _run(args, written: list) -> int:
+    """Train and report; every output path is added to ``written`` before it is
+    opened, so that a failure can remove it."""
     from environments import loading
     from environments.classic import util
     from environments.crawler import CrawlingRobotEnvironment
@@ -176,6 +297,12 @@ def _run(args) -> int:
     except loading.AgentFileMissing as error:
         print(f"crawler: {error}", file=sys.stderr)
         return 2
+    if not isinstance(getattr(module, "QLearningAgent", None), type):
+        print(
+            f"crawler: {module.__file__} has no class QLearningAgent; the crawler drives it",
+            file=sys.stderr,
+        )
+        return 1
     random.seed(args.seed)
     environment = CrawlingRobotEnvironment(invert_reward=args.invert_reward)
     agent = module.QLearningAgent(
@@ -196,6 +323,9 @@ def _run(args) -> int:
         progress.close()
         print(f"crawler: {error}; write it first", file=sys.stderr)
         return 1
+    except Exception:
+        progress.close()  # end the bar's line before the report
+        raise
     seconds = time.perf_counter() - started
     direction = "backwards" if args.invert_reward else "forwards"
     print(
@@ -204,6 +334,7 @@ def _run(args) -> int:
     )
     print(f"greedy velocity: {velocity:+.3f} units per action")
     if args.json:
+        written.append(args.json)
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(
                 {"steps": args.steps, "greedy_velocity": velocity, "curve": curve}, handle, indent=1
@@ -212,6 +343,7 @@ def _run(args) -> int:
     if args.plot:
         from environments import render
 
+        written.append(args.plot)
         render.learning_curve(
             curve, args.plot, f"Q-learning on the crawler ({direction}), seed {args.seed}"
         )
@@ -220,6 +352,7 @@ def _run(args) -> int:
         from environments import html
 
         frames = record_frames(agent, args.gif_actions)
+        written.append(args.html)
         html.crawler_page(
             frames, curve, f"The crawler after {args.steps} actions ({direction})", args.html
         )
@@ -227,6 +360,7 @@ def _run(args) -> int:
     if args.gif:
         from environments import render
 
+        written.append(args.gif)
         film = render.CrawlerAnimation(args.gif)
         greedy_run(agent, CrawlingRobotEnvironment(), args.gif_actions, film)
         film.close()
