@@ -55,7 +55,7 @@ class AgentError(Exception):
     """Agent code failed: ``game`` (1-based), ``move`` (Pac-Man's moves so far),
     ``agent`` (its index), ``method``, ``state`` (the state it was given), ``legal``
     (the legal actions there), ``reason`` (a sentence), ``cause`` (the exception, if
-    any)."""
+    any), ``place`` ("file, line N" where agent code raised it, or "")."""
 
     def __init__(self, game, move, agent, method, state, reason, cause=None):
         self.game = game
@@ -65,12 +65,18 @@ class AgentError(Exception):
         self.state = state
         self.reason = reason
         self.cause = cause
+        self.place = ""
+        if cause is not None:
+            from environments.crawler_runner import agent_place
+
+            self.place = agent_place(cause)
         try:
             self.legal = state.getLegalActions(agent) if state is not None else []
         except Exception:  # a broken state cannot stop the report
             self.legal = []
         who = "Pac-Man" if agent == 0 else f"ghost {agent}"
-        super().__init__(f"game {game}, move {move}: {who}'s {method}: {reason}")
+        where = f" ({self.place})" if self.place else ""
+        super().__init__(f"game {game}, move {move}: {who}'s {method}: {reason}{where}")
 
 
 def _describe(value) -> str:
