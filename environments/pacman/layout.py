@@ -6,7 +6,8 @@ open cell. The last row is y = 0; x grows to the right. Whitespace at the end of
 and blank lines after the last row are ignored. The border must be walls, every row as
 wide as the first (the classic ignored extra characters past the first row's width; only
 walls may stand there here), and there is exactly one Pac-Man. Anything else is refused
-with a :class:`LayoutError` naming the file, the line and the column.
+with a :class:`LayoutError` naming the file, the line and the column. :func:`check_playable`
+also refuses a board that cannot be won (no food, or food out of Pac-Man's reach).
 
 The boards shipped in ``layouts/`` are the classic project's, unchanged (UC Berkeley
 CS188, http://ai.berkeley.edu; see ``layouts/README.md``).
@@ -173,6 +174,46 @@ def parse_layout(text: str, source: str = "<layout>", name: str | None = None) -
     if len(places) > 1:
         raise LayoutError(source, "a second Pac-Man ('P'); a board has one", *places[1])
     return Layout(grid_rows, name=name or source, source=source)
+
+
+def check_playable(board: Layout) -> None:
+    """Refuse (:class:`LayoutError`) a board whose game cannot be won: one with no food,
+    or with food Pac-Man cannot walk to (with no ghost its game would never end). The
+    runner asks this of a board; the engine plays any board."""
+    rows = board.layoutText  # line index + 1 in the file: parse_layout drops no first row
+    food = [
+        (index, col)
+        for index, row in enumerate(rows)
+        for col, char in enumerate(row)
+        if char == FOOD
+    ]
+    if not food:
+        raise LayoutError(
+            board.source,
+            "the board has no food ('.'): Pac-Man wins by eating all of it, so he could never win",
+        )
+    start = next(
+        (index, col)
+        for index, row in enumerate(rows)
+        for col, char in enumerate(row)
+        if char == PACMAN
+    )
+    seen = {start}
+    todo = [start]
+    while todo:  # the cells Pac-Man can walk to (the border is walls)
+        index, col = todo.pop()
+        for cell in ((index + 1, col), (index - 1, col), (index, col + 1), (index, col - 1)):
+            if cell not in seen and rows[cell[0]][cell[1]] != WALL:
+                seen.add(cell)
+                todo.append(cell)
+    for index, col in food:
+        if (index, col) not in seen:
+            raise LayoutError(
+                board.source,
+                "Pac-Man cannot reach this food, so he could never win",
+                index + 1,
+                col + 1,
+            )
 
 
 class Layout:

@@ -24,6 +24,16 @@ import time
 
 DEFAULT_SEED = "cs188"
 CURVE_WINDOW = 100
+# Pac-Man's moves in one game before it is stopped (the classic has no limit; a game on
+# a shipped board takes hundreds).
+MOVE_LIMIT = 100_000
+# -a options that ReinforcementAgent reads as numbers: (kind, lowest, highest).
+NUMBER_OPTIONS = {
+    "epsilon": (float, 0.0, 1.0),
+    "alpha": (float, 0.0, 1.0),
+    "gamma": (float, 0.0, 1.0),
+    "numTraining": (int, 0, None),
+}
 
 
 def build_parser():
@@ -84,6 +94,30 @@ class UsageError(Exception):
     """A flag that cannot work: the message says which and why."""
 
 
+class GameTooLong(Exception):
+    """A game reached :data:`MOVE_LIMIT` moves of Pac-Man."""
+
+
+def _usage(message: str):
+    raise UsageError(message)
+
+
+def check_numbers(options: dict) -> None:
+    """The -a options read as numbers must be numbers in their range."""
+    for key, (kind, low, high) in NUMBER_OPTIONS.items():
+        if key not in options:
+            continue
+        text = options[key]
+        try:
+            value = kind(text)
+        except (TypeError, ValueError):
+            noun = "a whole number" if kind is int else "a number"
+            raise UsageError(f"-a {key}={text}: {key} must be {noun}") from None
+        if not (low <= value and (high is None or value <= high)):  # also refuses nan
+            bound = f"from {low} to {high}" if high is not None else f"at least {low}"
+            raise UsageError(f"-a {key}={text}: {key} must be {bound}")
+
+
 def parse_agent_args(text: str) -> dict:
     """``k=v,k2=v2`` as the classic read it: values stay text, a bare ``k`` means 1."""
     options = {}
@@ -106,21 +140,19 @@ def seed_value(text):
 
 
 def find_agent_class(name: str, agent_dir: str):
-    """The class called ``name``: from ``qlearningAgents.py`` in ``agent_dir``, else one
-    of the built-in Pac-Man agents."""
+    """The class called ``name``: one of the built-in Pac-Man agents, else from
+    ``qlearningAgents.py`` in ``agent_dir`` (loaded only then)."""
     from environments import loading
     from environments.pacman import agents
 
-    module = None
+    if name in agents.PACMAN_AGENTS:  # needs no agent file
+        return agents.PACMAN_AGENTS[name]
     try:
         module = loading.load_agent_module(agent_dir, "qlearningAgents")
     except loading.AgentFileMissing:
-        if name not in agents.PACMAN_AGENTS:
-            raise UsageError(f"-p {name}: there is no qlearningAgents.py in {agent_dir}") from None
-    if module is not None and isinstance(getattr(module, name, None), type):
+        raise UsageError(f"-p {name}: there is no qlearningAgents.py in {agent_dir}") from None
+    if isinstance(getattr(module, name, None), type):
         return getattr(module, name)
-    if name in agents.PACMAN_AGENTS:
-        return agents.PACMAN_AGENTS[name]
     known = sorted(agents.PACMAN_AGENTS) + ["PacmanQAgent", "ApproximateQAgent"]
     raise UsageError(f"-p {name}: no such agent (try {', '.join(known)})")
 
@@ -138,6 +170,20 @@ def make_agent(cls, options: dict, training: int):
         return cls(**options)
     except TypeError as error:
         raise UsageError(f"-a: {cls.__name__} does not take these arguments ({error})") from None
+    except Exception as error:
+        # util.lookup's words for a name it cannot find: -a extractor=... names none.
+        text = str(error)
+        if (
+            "extractor" in options
+            and str(options["extractor"]) in text
+            and ("neither a name" in text or "ambiguous" in text)
+        ):
+            raise UsageError(
+                f"-a extractor={options['extractor']}: no such feature extractor "
+                "(IdentityExtractor, CoordinateExtractor, SimpleExtractor, or a class of "
+                "your qlearningAgents.py; names are case-sensitive)"
+            ) from None
+        raise
 
 
 def learning_curve(results, window: int = CURVE_WINDOW) -> list:
@@ -187,19 +233,38 @@ def main(argv=None) -> int:
     except UsageError as error:
         print(f"pacman: {error}", file=sys.stderr)
         return 2
-    except ModuleNotFoundError as error:
+    except Exception as error:  # agent code: one paragraph naming its file, no traceback
+        from environments.crawler_runner import describe_agent_error
+
         name = bootstrap.missing_dependency(error)
-        if name is None:
-            raise
-        print(f"pacman: {bootstrap.not_installed(name, error)}", file=sys.stderr)
-        return 2
+        if name is not None:
+            print(f"pacman: {bootstrap.not_installed(name, error)}", file=sys.stderr)
+            return 2
+        for line in describe_agent_error(error):
+            print(f"pacman: {line}", file=sys.stderr)
+        return 1
 
 
 def run(args) -> int:
     from environments import loading
     from environments.classic import util
-    from environments.crawler_runner import Progress
+    from environments.crawler_runner import (
+        FILM_EXTENSIONS,
+        PICTURE_EXTENSIONS,
+        Progress,
+        check_outputs,
+    )
     from environments.pacman import ghosts, layout, play
+
+    check_outputs(
+        _usage,
+        [
+            ("--json", args.json, None),
+            ("--plot", args.plot, PICTURE_EXTENSIONS),
+            ("--gif", args.gif, FILM_EXTENSIONS),
+            ("--html", args.html, None),
+        ],
+    )
 
     if args.numGames < 1 or args.numTraining < 0:
         raise UsageError("-n must be at least 1 and -x at least 0")
@@ -209,10 +274,12 @@ def run(args) -> int:
         raise UsageError(f"-g {args.ghost}: choose {' or '.join(ghosts.GHOST_TYPES)}")
     try:
         board = layout.load_layout(args.layout)
+        layout.check_playable(board)
     except layout.LayoutError as error:
         raise UsageError(str(error)) from None
     agent_dir = loading.resolve_agent_dir(args.agent_dir)
     options = parse_agent_args(args.agentArgs)
+    check_numbers(options)
     random.seed(seed_value(args.seed))
     try:
         cls = find_agent_class(args.pacman, agent_dir)
@@ -241,6 +308,8 @@ def run(args) -> int:
                 number=number,
                 training=not testing,
                 record=testing and (show or kept),
+                move_limit=MOVE_LIMIT,
+                limit_error=GameTooLong,
             )
             results.append(result)
             if not testing:
@@ -257,6 +326,16 @@ def run(args) -> int:
             print(f"game {number}: Pac-Man {outcome}, score {result.score} ({result.moves} moves)")
             if not kept:
                 result.history = []
+    except GameTooLong:
+        if progress is not None:
+            progress.close()
+        print(
+            f"pacman: game {number} reached {MOVE_LIMIT:,} moves of Pac-Man without ending "
+            "and was stopped (a game ends when Pac-Man eats all the food or a ghost catches "
+            "him); no output was written",
+            file=sys.stderr,
+        )
+        return 1
     except (util.NotDefinedError, play.AgentError) as error:
         if progress is not None:
             progress.close()
