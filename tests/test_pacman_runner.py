@@ -41,7 +41,7 @@ def test_training_writes_json_plot_gif_and_page(tmp_path, capsys):
     assert set(data) == {"layout", "training_games", "test_games", "wins", "curve"}
     assert data["layout"] == "smallGrid" and data["training_games"] == 250
     assert len(data["test_games"]) == 3
-    assert [point["games"] for point in data["curve"]] == [100, 200, 250]
+    assert [point["games"] for point in data["curve"]] == list(range(25, 251, 25))
     for point in data["curve"]:
         assert set(point) == {"games", "average_reward", "win_rate"}
         assert 0 <= point["win_rate"] <= 1

@@ -186,10 +186,14 @@ def make_agent(cls, options: dict, training: int):
         raise
 
 
-def learning_curve(results, window: int = CURVE_WINDOW) -> list:
+def learning_curve(results, window: int | None = None) -> list:
     """Average score and win rate of each ``window`` training games (the last window may
-    be shorter)."""
+    be shorter): by default :data:`CURVE_WINDOW`, or a tenth of the training games when
+    there are fewer than ten windows' worth, so that a short training still draws a
+    curve (50 games: ten points of 5, not one of 50)."""
     training = [r for r in results if r.training]
+    if window is None:
+        window = max(1, min(CURVE_WINDOW, len(training) // 10))
     curve = []
     for start in range(0, len(training), window):
         chunk = training[start : start + window]
