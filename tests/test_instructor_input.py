@@ -225,3 +225,16 @@ def test_an_expected_action_that_is_not_legal_is_refused(
     assert done.returncode == 2, done.stdout + done.stderr
     assert field in done.stderr and "'fly' is not a legal action" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("name", ["../q1", "q1/x", "schema", ".q1"])
+def test_a_question_name_that_is_not_a_plain_name_is_refused(tmp_path, name):
+    result = subprocess.run(
+        [sys.executable, "-m", "autograder", "generate", name, "--test-dir", str(tmp_path)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert_clear_error(result, f"{name!r} is not a question's name")
+    assert os.listdir(tmp_path) == []

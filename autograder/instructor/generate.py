@@ -193,6 +193,12 @@ def run(args) -> int:
         )
     if not names:
         raise GraderError("name the questions to generate, or give --all")
+    for name in names:
+        if file_problem(f"{name}.json") or name in discovery.NOT_QUESTIONS:
+            raise GraderError(
+                f"{name!r} is not a question's name: a plain name (q1, q12), without a "
+                "folder, of a spec in the spec folder"
+            )
     runner = ReferenceRunner(args.reference_dir)
     changed_without_force, validated = [], []
     try:
