@@ -48,7 +48,7 @@ def check_outputs(fail, outputs) -> None:
     ``outputs`` holds ``(flag, path, extensions)``; a path of None is skipped,
     ``extensions`` (lower case, with the dot) None accepts any name. Checked before a
     run, so that a bad path costs no time and leaves no other output behind."""
-    seen = {}
+    seen: dict = {}
     for flag, path, extensions in outputs:
         if path is None:
             continue

@@ -429,7 +429,7 @@ def _run(args, mdp, environment, rng) -> int:
             )
         )
         print(text.qvalues_table(mdp, qvalues, "Q-values"))
-    outputs = []  # (path, write(path), what to print once it is saved)
+    outputs: list = []  # (path, write(path), what to print once it is saved, or None)
     if args.json:
 
         def write_json(path):
