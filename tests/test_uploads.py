@@ -85,8 +85,10 @@ def test_a_folder_that_is_a_symbolic_link_is_left_out_not_a_grader_error(tmp_pat
     upload.mkdir()
     os.symlink(outside, upload / "proj")
     done, report = graded(upload, "q1")
-    assert done.returncode == 1, done.stderr
-    assert "proj (a symbolic link, not followed)" in json.dumps(report["notes"])
+    assert done.returncode == 1, done.stderr  # not followed: no agent file found, no exit 2
+    assert all(t["status"] == "failed" for q in report["questions"] for t in q["tests"])
+    if os.geteuid() == 0:  # as root the worker grades a copy, which leaves the link out
+        assert "proj (a symbolic link, not followed)" in json.dumps(report["notes"])
 
 
 @pytest.mark.parametrize(
