@@ -134,3 +134,15 @@ def test_an_agent_file_that_imports_one_not_uploaded_says_which_to_upload(tmp_pa
     assert "hint: one of your files imports qlearningAgents: upload qlearningAgents.py too" in (
         messages(report)
     )
+
+
+@posix_only
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() != 0, reason="a root grade's copy")
+def test_a_file_name_with_a_newline_stays_on_one_line_in_the_note(tmp_path):
+    upload = tmp_path / "upload"
+    agent_files(upload)
+    os.symlink("/etc/passwd", upload / "evil\nname")
+    done, report = graded(upload, "q12")
+    assert done.returncode == 0, messages(report)
+    (note,) = [n for n in report["notes"] if "left out" in n]
+    assert "evil\\nname (a symbolic link, not followed)" in note and "\n" not in note

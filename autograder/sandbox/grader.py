@@ -425,7 +425,7 @@ class Worker:
         submission left out (empty: nothing to say)."""
         notes = [] if self.enforced is None else [isolation.note(self.enforced)]
         if self.slot is not None and self.slot.skipped:
-            left = self.slot.skipped
+            left = [_one_line(entry) for entry in self.slot.skipped]  # names are the upload's
             shown = ", ".join(left[:10]) + (f" and {len(left) - 10} more" if len(left) > 10 else "")
             notes.append(f"the grader left out of the submission's copy: {shown}")
         return "; ".join(note for note in notes if note)
@@ -840,6 +840,11 @@ class Worker:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _one_line(text: str) -> str:
+    """A file name in a note: on one line, whatever characters the upload gave it."""
+    return text.replace("\n", "\\n").replace("\t", "\\t")
 
 
 class _Ahead:
