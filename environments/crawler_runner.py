@@ -15,31 +15,11 @@ import random
 import sys
 import time
 
+from environments import arguments
+
 # Extensions that matplotlib's Agg backend writes for a still picture.
 PICTURE_EXTENSIONS = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 FILM_EXTENSIONS = (".gif",)
-
-
-def count(text: str) -> int:
-    """An argparse type: a whole number, at least 1."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{value} is not at least 1")
-    return value
-
-
-def fraction(text: str) -> float:
-    """An argparse type: a number from 0 to 1 (a rate or a probability)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= value <= 1.0:  # also refuses nan
-        raise argparse.ArgumentTypeError(f"{text} is not a number from 0 to 1")
-    return value
 
 
 def check_outputs(fail, outputs) -> None:
@@ -110,13 +90,19 @@ def build_parser():
         prog="python -m environments.crawler",
         description="Train a Q-learning agent on the simulated crawler robot (pymunk).",
     )
-    parser.add_argument("--steps", type=count, default=5000, help="training actions (5000)")
+    parser.add_argument(
+        "--steps", type=arguments.whole(1), default=5000, help="training actions (5000)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the agent's randomness")
     parser.add_argument(
-        "--epsilon", type=fraction, default=0.5, help="exploration rate, 0 to 1 (0.5)"
+        "--epsilon", type=arguments.fraction, default=0.5, help="exploration rate, 0 to 1 (0.5)"
     )
-    parser.add_argument("--alpha", type=fraction, default=0.8, help="learning rate, 0 to 1 (0.8)")
-    parser.add_argument("--discount", type=fraction, default=0.9, help="discount, 0 to 1 (0.9)")
+    parser.add_argument(
+        "--alpha", type=arguments.fraction, default=0.8, help="learning rate, 0 to 1 (0.8)"
+    )
+    parser.add_argument(
+        "--discount", type=arguments.fraction, default=0.9, help="discount, 0 to 1 (0.9)"
+    )
     parser.add_argument(
         "--invert-reward", action="store_true", help="reward moving backwards instead of forwards"
     )
@@ -127,13 +113,13 @@ def build_parser():
     )
     parser.add_argument(
         "--eval-actions",
-        type=count,
+        type=arguments.whole(1),
         default=100,
         help="greedy actions to measure the learned velocity (100)",
     )
     parser.add_argument(
         "--curve-every",
-        type=count,
+        type=arguments.whole(1),
         default=None,
         help="steps per point of the learning curve (default: steps / 50)",
     )
@@ -143,7 +129,9 @@ def build_parser():
     parser.add_argument(
         "--html", metavar="PATH", help="write a page that replays the greedy robot and the curve"
     )
-    parser.add_argument("--gif-actions", type=count, default=40, help="actions filmed (40)")
+    parser.add_argument(
+        "--gif-actions", type=arguments.whole(1), default=40, help="actions filmed (40)"
+    )
     return parser
 
 

@@ -10,13 +10,12 @@ from __future__ import annotations
 import argparse
 import inspect
 import json
-import math
 import os
 import random
 import sys
 
+from environments import arguments, text
 from environments import gridworld as gw
-from environments import text
 
 VALUE_AGENTS = {
     "value": "ValueIterationAgent",
@@ -31,36 +30,6 @@ PICTURE_EXTENSIONS = (".png", ".svg", ".pdf")
 
 class AgentProblem(Exception):
     """Agent code that does not do what the runner needs; the message names the file."""
-
-
-def _whole(minimum: int):
-    def whole(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"must be a whole number, not {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be {minimum} or more, not {text!r}")
-        return value
-
-    return whole
-
-
-def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, not {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, not {text!r}")
-    return value
-
-
-def _fraction(text: str) -> float:
-    value = _number(text)
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be a number from 0 to 1, not {text!r}")
-    return value
 
 
 def build_parser():
@@ -79,14 +48,14 @@ def build_parser():
     parser.add_argument(
         "-i",
         "--iterations",
-        type=_whole(0),
+        type=arguments.whole(0),
         default=10,
         help="value iteration rounds, 0 or more (default 10)",
     )
     parser.add_argument(
         "-k",
         "--episodes",
-        type=_whole(0),
+        type=arguments.whole(0),
         default=1,
         help="episodes to run (default 1); 0 only with a value agent: its values, no episodes",
     )
@@ -97,12 +66,12 @@ def build_parser():
         help="a layout (" + ", ".join(gw.LAYOUTS) + ") or a grid file",
     )
     parser.add_argument(
-        "-d", "--discount", type=_fraction, default=0.9, help="from 0 to 1 (default 0.9)"
+        "-d", "--discount", type=arguments.fraction, default=0.9, help="from 0 to 1 (default 0.9)"
     )
     parser.add_argument(
         "-n",
         "--noise",
-        type=_fraction,
+        type=arguments.fraction,
         default=0.2,
         help="chance of slipping sideways, from 0 to 1 (default 0.2)",
     )
@@ -111,14 +80,14 @@ def build_parser():
         "--livingReward",
         "--living-reward",
         dest="living_reward",
-        type=_number,
+        type=arguments.number,
         default=0.0,
         help="reward of every non-exit step (default 0)",
     )
     parser.add_argument(
         "-e",
         "--epsilon",
-        type=_fraction,
+        type=arguments.fraction,
         default=0.3,
         help="exploration rate of the Q-learning agent, from 0 to 1 (default 0.3)",
     )
@@ -127,7 +96,7 @@ def build_parser():
         "--learningRate",
         "--learning-rate",
         dest="learning_rate",
-        type=_fraction,
+        type=arguments.fraction,
         default=0.5,
         help="learning rate of the Q-learning agent, from 0 to 1 (default 0.5)",
     )
