@@ -18,6 +18,23 @@ from environments import classic
 
 AGENT_FILES = ("valueIterationAgents", "qlearningAgents", "analysis", "passiveAgents")
 
+# The modules of Python and of the installed libraries that the framework imports
+# (tests/test_uploads.py checks that every one its source imports is here). An agent
+# folder comes first on sys.path, as the classic project's folder did, so that a helper
+# beside the agent files imports by its name even where Python has a module of that
+# name (a student's test.py); but one of these names in the folder (heapq.py,
+# traceback.py) would replace the module for the framework too, so such a module is
+# imported before the folder is put on the path.
+FRAMEWORK_IMPORTS = frozenset(
+    """argparse atexit base64 collections concurrent contextlib copy csv ctypes
+    dataclasses fcntl functools gc glob grp gymnasium hashlib heapq html importlib
+    inspect io itertools json jsonschema_rs linecache math matplotlib msvcrt numbers
+    numpy os pwd pymunk queue random re resource runpy select selectors shlex shutil
+    signal site stat string struct subprocess sys tempfile textwrap threading time
+    tokenize traceback types typing uuid venv warnings weakref xml zipfile zlib""".split()
+)
+_prepared: list[str] = []  # agent folders put on sys.path, the current one last
+
 
 class AgentFileMissing(ImportError):
     """The agent folder has no file for the module that was asked for."""
@@ -40,15 +57,21 @@ def resolve_agent_dir(agent_dir: str) -> str:
 
 
 def prepare(agent_dir: str) -> str:
-    """Install the classic names and put ``agent_dir`` last on ``sys.path``: the agent
-    files import the helpers beside them, but a file there named like a module of
-    Python or of an installed library (``heapq.py``, ``traceback.py``, ``numpy.py``)
-    never replaces it, for the framework or for agent code. (The agent files are
-    loaded by their paths, not through ``sys.path``.)"""
+    """Install the classic names and put ``agent_dir`` first on ``sys.path``, in place of
+    any agent folder prepared before it (the helpers and agent files one imports must
+    be its own), once the modules of :data:`FRAMEWORK_IMPORTS` that a file of the
+    folder is named after are imported."""
     classic.install()
     agent_dir = os.path.abspath(agent_dir)
-    if agent_dir not in sys.path:
-        sys.path.append(agent_dir)
+    _shield(agent_dir)
+    for earlier in _prepared:
+        if earlier != agent_dir and earlier in sys.path:
+            sys.path.remove(earlier)
+    _prepared[:] = [agent_dir]
+    if not sys.path or sys.path[0] != agent_dir:
+        if agent_dir in sys.path:
+            sys.path.remove(agent_dir)
+        sys.path.insert(0, agent_dir)
     # Agent modules that an earlier folder provided must not leak into this one.
     for name in AGENT_FILES:
         module = sys.modules.get(name)
@@ -57,6 +80,21 @@ def prepare(agent_dir: str) -> str:
         ):
             del sys.modules[name]
     return agent_dir
+
+
+def _shield(agent_dir: str) -> None:
+    """Import each module of :data:`FRAMEWORK_IMPORTS` that a ``.py`` file of
+    ``agent_dir`` is named after (and that is not imported yet) from where it belongs."""
+    try:
+        names = {name[:-3] for name in os.listdir(agent_dir) if name.endswith(".py")}
+    except OSError:
+        return
+    for name in sorted(names & FRAMEWORK_IMPORTS):
+        if name not in sys.modules:
+            try:
+                importlib.import_module(name)
+            except Exception:  # not installed here (msvcrt, gymnasium): nothing to shield
+                pass
 
 
 def load_agent_module(agent_dir: str, name: str):

@@ -146,3 +146,57 @@ def test_a_file_name_with_a_newline_stays_on_one_line_in_the_note(tmp_path):
     assert done.returncode == 0, messages(report)
     (note,) = [n for n in report["notes"] if "left out" in n]
     assert "evil\\nname (a symbolic link, not followed)" in note and "\n" not in note
+
+
+def test_a_helper_named_like_a_python_module_the_framework_does_not_use_imports(tmp_path):
+    upload = tmp_path / "upload"
+    agent_files(upload)
+    (upload / "test.py").write_text("HELPED = True\n")  # Python has a test package too
+    vi = upload / "valueIterationAgents.py"
+    vi.write_text("from test import HELPED\n" + vi.read_text())
+    done, report = graded(upload, "q1")
+    assert done.returncode == 0, messages(report)
+
+
+def test_two_agent_folders_loaded_in_one_process_each_import_their_own_files(tmp_path):
+    import sys
+
+    from environments import loading
+
+    folders = [tmp_path / "a", tmp_path / "b"]
+    for folder in folders:
+        agent_files(folder)
+    loaded = []
+    for folder in folders:
+        loading.load_agent_module(str(folder), "qlearningAgents")
+        passive = loading.load_agent_module(str(folder), "passiveAgents")
+        loaded.append(sys.modules[passive.QLearningAgent.__module__].__file__)
+    assert loaded == [str(folder / "qlearningAgents.py") for folder in folders]
+
+
+def test_every_module_the_framework_imports_is_shielded_from_agent_folders():
+    import ast
+    import sys
+
+    from environments import classic
+    from environments.loading import FRAMEWORK_IMPORTS
+
+    imported = set()
+    for folder in ("autograder", "environments"):
+        for base, _dirs, files in os.walk(os.path.join(ROOT, folder)):
+            for name in files:
+                if not name.endswith(".py"):
+                    continue
+                with open(os.path.join(base, name), encoding="utf-8") as handle:
+                    tree = ast.parse(handle.read())
+                for node in ast.walk(tree):
+                    if isinstance(node, ast.Import):
+                        imported |= {alias.name.split(".")[0] for alias in node.names}
+                    elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                        imported.add(node.module.split(".")[0])
+    outside = {n for n in imported - {"autograder", "environments"} if not n.startswith("_")}
+    outside -= set(classic.SHORT_NAMES)  # registered before any agent folder
+    assert not outside - FRAMEWORK_IMPORTS, sorted(outside - FRAMEWORK_IMPORTS)
+    assert "heapq" in FRAMEWORK_IMPORTS and "test" not in FRAMEWORK_IMPORTS
+    libraries = {"numpy", "pymunk", "matplotlib", "gymnasium", "jsonschema_rs"}
+    assert all(n in sys.stdlib_module_names or n in libraries for n in FRAMEWORK_IMPORTS)
