@@ -167,8 +167,7 @@ def test_two_agent_folders_loaded_in_one_process_each_import_their_own_files(tmp
     for folder in folders:
         agent_files(folder)
     loaded = []
-    for folder in folders:
-        loading.load_agent_module(str(folder), "qlearningAgents")
+    for folder in folders:  # passiveAgents imports qlearningAgents by name
         passive = loading.load_agent_module(str(folder), "passiveAgents")
         loaded.append(sys.modules[passive.QLearningAgent.__module__].__file__)
     assert loaded == [str(folder / "qlearningAgents.py") for folder in folders]
