@@ -284,7 +284,8 @@ def _main(argv: list[str] | None, started: float | None = None) -> int:
         return _grade(args, started)
     except GraderError as error:
         print(f"rlgrade: {error.describe()}", file=sys.stderr)
-        _error_reports(args, error.describe())
+        if not getattr(args, "reports_begun", False):  # never over a grade's own reports
+            _error_reports(args, error.describe())
         return EXIT_ERROR
 
 
@@ -565,6 +566,7 @@ def _grade_with(worker, limits: Limits, args, student_dir: str, started: float |
     result = grading.grade(questions, options, observer=text, worker=worker)
     result.course = course
     text.total(result)
+    args.reports_begun = True
     _write_reports(args, result, course, questions)
     if result.not_graded:
         print(f"rlgrade: {result.not_graded_note()}", file=sys.stderr)

@@ -206,6 +206,12 @@ class Session:
         included (a module it patched in an earlier test, an error class it made up).
         A new worker tells a fault of the framework before the request's first agent
         file loads; a claim it makes later is the agent's, a failure like any other."""
+        if self.budget is not None and self.budget.remaining() < wall:  # the run's budget
+            wall = max(0.0, self.budget.remaining())
+            limit = min(limit, wall)
+            if wall <= 0.05:
+                self.budget_reached = True
+                return _error_response("timeout", self.budget.message)
         self.worker.stop()
         again = self.worker.call(request, wall, cpu_s=limit, on_progress=self._progress_of(test))
         if not _claims_framework(again) or not getattr(self.worker, "suspect", False):

@@ -197,3 +197,14 @@ def test_every_report_says_why_when_grading_cannot_run(tmp_path):
     assert why in ElementTree.parse(out["r.xml"]).getroot().find(".//error").get("message")
     assert why in json.loads(out["gs.json"].read_text())["output"]
     assert why in out["r.md"].read_text() and out["r.html"].exists()
+
+
+def test_a_report_that_fails_to_write_after_grading_leaves_the_others_whole(tmp_path):
+    # /proc takes no new file: as root the folder passes the check and the write fails
+    written = tmp_path / "r.json"
+    done = run_cli(
+        "--student-dir", REFERENCE, "-q", "q12", "--json", written, "--html", "/proc/r.html"
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    if written.exists():
+        assert [q["id"] for q in json.loads(written.read_text())["questions"]] == ["q12"]

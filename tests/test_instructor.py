@@ -221,7 +221,7 @@ def test_batch_grades_every_submission_and_resumes(cli, tmp_path, vi_in_place):
     # Wrong numbers in q1 are no reason to point at; a missing file is.
     assert rows["bob"]["status"] == "graded; q6: file not found: bob/qlearningAgents.py"
     assert rows["carol"]["total"] == rows["dave"]["total"] == "0"
-    assert rows["empty"]["status"].startswith("error: none of the agent files")
+    assert rows["empty"]["status"].startswith("error: no agent files")
     assert rows["frank"]["status"] == "error: not a valid zip file"
     # A file that fails as it loads: graded (0), with the reason.
     assert rows["carol"]["status"].startswith("graded; q1: not implemented: ")

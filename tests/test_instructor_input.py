@@ -238,3 +238,12 @@ def test_a_question_name_that_is_not_a_plain_name_is_refused(tmp_path, name):
     )
     assert_clear_error(result, f"{name!r} is not a question's name")
     assert os.listdir(tmp_path) == []
+
+
+def test_an_empty_gradebook_left_by_a_batch_that_ended_early_is_resumed(tmp_path):
+    gradebook = tmp_path / "grades.csv"
+    gradebook.write_text("")
+    result = batch(tmp_path, "--csv", str(gradebook))
+    assert result.returncode == 0, result.stderr
+    lines = gradebook.read_text().splitlines()
+    assert lines[0].startswith("submission,q1,") and lines[1].startswith("alice,6,")

@@ -199,3 +199,14 @@ def test_every_module_the_framework_imports_is_shielded_from_agent_folders():
     assert "heapq" in FRAMEWORK_IMPORTS and "test" not in FRAMEWORK_IMPORTS
     libraries = {"numpy", "pymunk", "matplotlib", "gymnasium", "jsonschema_rs"}
     assert all(n in sys.stdlib_module_names or n in libraries for n in FRAMEWORK_IMPORTS)
+
+
+def test_a_zip_s_other_folders_never_crowd_out_the_agent_files(tmp_path):
+    archive = tmp_path / "upload.zip"
+    with zipfile.ZipFile(archive, "w") as upload:
+        for index in range(600):  # a .git or venv zipped first, past the 500 files kept
+            upload.writestr(f"work/.git/objects/{index}.py", "x = 1\n")
+        for name in AGENT_FILE_NAMES:
+            upload.write(os.path.join(REFERENCE, name), "student/" + name)
+    folder = batch._unpack(str(archive), str(tmp_path / "scratch"))
+    assert sorted(os.listdir(os.path.join(folder, "student"))) == sorted(AGENT_FILE_NAMES)

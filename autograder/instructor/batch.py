@@ -29,7 +29,7 @@ from concurrent.futures import ThreadPoolExecutor, as_completed
 from autograder import course
 from autograder.display import plural
 from autograder.errors import GraderError
-from autograder.paths import AGENT_FILE_NAMES, ROOT, agent_files_in, find_agent_folder, shown
+from autograder.paths import AGENT_FILE_NAMES, ROOT, find_agent_folder, shown
 
 HELP = "grade a folder of submissions into a CSV"
 
@@ -269,6 +269,11 @@ def submissions_in(folder: str) -> list[tuple[str, str]]:
     return found
 
 
+def _unpacking_order(member) -> tuple[bool, bool]:
+    name = member.filename.replace("\\", "/")
+    return (name.rsplit("/", 1)[-1] not in AGENT_FILE_NAMES, not name.endswith(".py"))
+
+
 def _unpack(path: str, scratch: str) -> str:
     """A submission's folder: ``path`` itself, or a zip unpacked into ``scratch`` within
     the limits the worker's copy keeps (files, bytes of each and in all: a small zip
@@ -283,7 +288,10 @@ def _unpack(path: str, scratch: str) -> str:
     os.makedirs(target)
     files, room = 0, MAX_TOTAL_BYTES
     with zipfile.ZipFile(path) as archive:
-        for member in archive.infolist():
+        # The agent files first, then other Python files, then the rest: a zip's other
+        # folders (.git, a venv) must not use up the limits before the agent files come
+        members = sorted(archive.infolist(), key=_unpacking_order)
+        for member in members:
             name = os.path.normpath(member.filename.replace("\\", "/"))
             if name.startswith(("..", "/")) or os.path.isabs(name) or name == ".":
                 continue  # no member may land outside the folder
@@ -316,11 +324,8 @@ def grade_submission(
         with tempfile.TemporaryDirectory() as scratch:
             folder = _unpack(path, scratch)
             folder = find_agent_folder(folder)
-            if not agent_files_in(folder):
-                row["status"] = (
-                    f"error: none of the agent files ({', '.join(AGENT_FILE_NAMES)}) "
-                    "in the submission"
-                )
+            if not any(name.endswith(".py") for name in os.listdir(folder)):
+                row["status"] = "error: no agent files (.py) in the submission"
             extra = ["-q", ",".join(questions)] if questions else []
             extra += ["--course", course_file or course.NONE]
             report = grade_folder(ROOT, folder, extra, timeout)
@@ -410,8 +415,8 @@ def _resumed(csv_path: str, header: list[str]) -> tuple[set, set]:
     to it would be read under the wrong columns."""
     done: set = set()
     errors: set = set()
-    if not os.path.exists(csv_path):
-        return done, errors
+    if not os.path.exists(csv_path) or os.path.getsize(csv_path) == 0:
+        return done, errors  # a new gradebook (or one whose batch ended before a row)
     try:
         with open(csv_path, newline="", encoding="utf-8") as handle:
             reader = csv.reader(handle)
@@ -454,7 +459,7 @@ def batch(
     from autograder.sandbox.grader import hide_from_others
 
     hide_from_others(folder)  # as root: one submission's worker cannot read another's
-    new_file = not os.path.exists(csv_path)
+    new_file = not os.path.exists(csv_path) or os.path.getsize(csv_path) == 0
     lock = threading.Lock()
     progress = _Progress(len(todo), len(done))
     with open(csv_path, "a", newline="", encoding="utf-8") as handle:
