@@ -372,6 +372,8 @@ def _list(args) -> int:
         rows = [(q, t, v, False) for q, t, v in discovery.question_titles(test_dir)]
     else:
         rows = found.titles(test_dir)
+    if not rows:
+        raise discovery.no_questions(test_dir)
     for qid, title, value, is_extra in rows:
         unit = "point " if value == 1 else "points"
         extra = " (extra credit)" if is_extra else ""

@@ -302,6 +302,14 @@ def question_titles(test_dir: str) -> list[tuple[str, str, float]]:
     return rows
 
 
+def no_questions(test_dir: str) -> GraderError:
+    """The error of a test folder that holds no question."""
+    return GraderError(
+        f"no questions in {shown(test_dir)}: a test folder holds one folder per question, "
+        "each with a question.json"
+    )
+
+
 def discover(
     test_dir: str, only: list[str] | None = None, revalidate: bool = False
 ) -> list[Question]:
@@ -309,10 +317,7 @@ def discover(
     Files its manifest records are not validated again, unless ``revalidate``."""
     folders = question_folders(test_dir)
     if not folders:
-        raise GraderError(
-            f"no questions in {shown(test_dir)}: a test folder holds one folder per "
-            "question, each with a question.json"
-        )
+        raise no_questions(test_dir)
     by_id = {os.path.basename(folder): folder for folder in folders}
     if only:
         only = [known_id(qid, by_id) for qid in only]

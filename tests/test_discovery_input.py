@@ -200,3 +200,5 @@ def test_a_test_folder_without_questions_is_refused(tmp_path):
     done = run_cli("--student-dir", reference, "--test-dir", tmp_path, timeout=60)
     assert done.returncode == 2, done.stdout[-500:] + done.stderr[-500:]
     assert "no questions in" in done.stderr
+    listed = run_cli("--list", "--test-dir", tmp_path, timeout=60)
+    assert listed.returncode == 2 and "no questions in" in listed.stderr
