@@ -206,5 +206,8 @@ def test_a_report_that_fails_to_write_after_grading_leaves_the_others_whole(tmp_
         "--student-dir", REFERENCE, "-q", "q12", "--json", written, "--html", "/proc/r.html"
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    if written.exists():
-        assert [q["id"] for q in json.loads(written.read_text())["questions"]] == ["q12"]
+    report = json.loads(written.read_text())
+    if "Grading" in done.stdout:  # as root: graded, then the HTML could not be written
+        assert [q["id"] for q in report["questions"]] == ["q12"]
+    else:  # refused before grading: this user may not write in /proc
+        assert report["questions"] == [] and "/proc" in report["notes"][0]
