@@ -247,3 +247,24 @@ def test_an_empty_gradebook_left_by_a_batch_that_ended_early_is_resumed(tmp_path
     assert result.returncode == 0, result.stderr
     lines = gradebook.read_text().splitlines()
     assert lines[0].startswith("submission,q1,") and lines[1].startswith("alice,6,")
+
+
+@pytest.mark.parametrize("limit", ["soon", -1, 10**6])
+def test_a_spec_s_time_limit_is_checked_when_only_the_limits_are_sized(tmp_path, limit):
+    def with_limit(spec):
+        spec["tests"][0]["timeout_s"] = limit
+        return spec
+
+    specs = spec_folder(tmp_path, with_limit)
+    tests = tmp_path / "tests"
+    shutil.copytree(os.path.join(ROOT, "test_cases", "q1"), tests / "q1")
+    first = tests / "q1" / json.loads(spec_text())["tests"][0]["file"]
+    before = first.read_bytes()
+    result = generate(specs, tests, "--time-limits", "--force")
+    assert_clear_error(result, "timeout_s")
+    assert first.read_bytes() == before
+
+
+def spec_text():
+    with open(SPEC, encoding="utf-8") as handle:
+        return handle.read()

@@ -82,9 +82,12 @@ def reference_cost(data: dict, runner: ReferenceRunner, where: str, repeats: int
 def resized(path: str, test_spec: dict, runner: ReferenceRunner) -> dict:
     """The stored test file at ``path`` with its time limit sized anew (or the spec's)."""
     data = discovery.load_test(path).data  # checked as grading checks it
-    if "timeout_s" in test_spec:
-        return _placed(data, test_spec["timeout_s"])
-    return with_time_limit(data, runner, shown(path), data.get("timeout_s"))
+    if "timeout_s" not in test_spec:
+        return with_time_limit(data, runner, shown(path), data.get("timeout_s"))
+    placed = _placed(data, test_spec["timeout_s"])  # the spec's: checked as a test's
+    schema.validate(placed, "test", shown(path))
+    schema.bounded(placed["timeout_s"], shown(path), "timeout_s", schema.MAX_TIMEOUT_S, True)
+    return placed
 
 
 def with_time_limit(data: dict, runner, where: str, stored: float | None = None) -> dict:
