@@ -38,12 +38,12 @@ def find_agent_folder(path: str) -> str:
     is no telling which the student meant: the report names what it found) or none
     holds any. Hidden folders, ``__MACOSX`` and ``__pycache__`` are not searched, and no
     symbolic link is followed."""
-    if agent_files_in(path):
+    if _agent_files_in(path):
         return path
     level = [path]
     for _depth in range(SEARCH_DEPTH):
         below = [sub for folder in level for sub in _subfolders(folder)]
-        counts = [(agent_files_in(folder), folder) for folder in below]
+        counts = [(_agent_files_in(folder), folder) for folder in below]
         most = max((count for count, _folder in counts), default=0)
         if most:
             chosen = [folder for count, folder in counts if count == most]
@@ -52,7 +52,7 @@ def find_agent_folder(path: str) -> str:
     return path
 
 
-def agent_files_in(folder: str) -> int:
+def _agent_files_in(folder: str) -> int:
     """How many of the agent files ``folder`` holds (plain files, not links)."""
     try:
         names = set(os.listdir(folder))

@@ -16,39 +16,11 @@ import sys
 import time
 
 from environments import arguments
+from environments.arguments import check_outputs
 
 # Extensions that matplotlib's Agg backend writes for a still picture.
 PICTURE_EXTENSIONS = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
 FILM_EXTENSIONS = (".gif",)
-
-
-def check_outputs(fail, outputs) -> None:
-    """Call ``fail(message)`` for the first output path that cannot be written.
-
-    ``outputs`` holds ``(flag, path, extensions)``; a path of None is skipped,
-    ``extensions`` (lower case, with the dot) None accepts any name. Checked before a
-    run, so that a bad path costs no time and leaves no other output behind."""
-    seen: dict = {}
-    for flag, path, extensions in outputs:
-        if path is None:
-            continue
-        if not path:
-            fail(f"{flag}: the path is empty")
-        if os.path.isdir(path):
-            fail(f"{flag} {path}: that is a folder; give the path of a file to write")
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            fail(f"{flag} {path}: there is no folder {folder}; create it first")
-        if not os.access(folder, os.W_OK) or (
-            os.path.exists(path) and not os.access(path, os.W_OK)
-        ):
-            fail(f"{flag} {path}: cannot be written (no permission)")
-        if extensions is not None and os.path.splitext(path)[1].lower() not in extensions:
-            fail(f"{flag} {path}: give a name ending in {' or '.join(extensions)}")
-        key = os.path.realpath(path)
-        if key in seen:
-            fail(f"{flag} {path}: {seen[key]} writes the same file")
-        seen[key] = flag
 
 
 def agent_place(error: BaseException) -> str:

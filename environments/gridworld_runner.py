@@ -138,29 +138,15 @@ def check_args(parser, args) -> None:
         folder = loading.resolve_agent_dir(args.agent_dir)
         if not os.path.isdir(folder):
             parser.error(f"argument --agent-dir: no folder {folder}")
-    seen: dict = {}
-    for flag, name in OUTPUT_FLAGS:
-        path = getattr(args, name)
-        if path is None:
-            continue
-        if args.agent == "random":
-            parser.error(f"argument {flag}: the random agent has no values to write or draw")
-        if path == "" or os.path.isdir(path):
-            parser.error(f"argument {flag}: {path!r} is a folder, not a file name")
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            parser.error(f"argument {flag}: no folder {folder} to write {path} in")
-        if not os.access(folder, os.W_OK):
-            parser.error(f"argument {flag}: cannot write in the folder {folder}")
-        if name == "save" and os.path.splitext(path)[1].lower() not in PICTURE_EXTENSIONS:
-            parser.error(
-                f"argument --save: cannot draw {path}: the picture is written as "
-                f"{', '.join(PICTURE_EXTENSIONS[:-1])} or {PICTURE_EXTENSIONS[-1]}; "
-                "end the name with one of them"
-            )
-        same = seen.setdefault(os.path.realpath(path), flag)
-        if same != flag:
-            parser.error(f"argument {flag}: {path} is also the file of {same}")
+    outputs = [
+        (flag, getattr(args, name), PICTURE_EXTENSIONS if name == "save" else None)
+        for flag, name in OUTPUT_FLAGS
+    ]
+    if args.agent == "random":
+        for flag, path, _extensions in outputs:
+            if path is not None:
+                parser.error(f"argument {flag}: the random agent has no values to write or draw")
+    arguments.check_outputs(lambda message: parser.error(f"argument {message}"), outputs)
 
 
 class RandomAgent:

@@ -33,7 +33,7 @@ FRAMEWORK_IMPORTS = frozenset(
     signal site stat string struct subprocess sys tempfile textwrap threading time
     tokenize traceback types typing uuid venv warnings weakref xml zipfile zlib""".split()
 )
-_prepared: list[str] = []  # agent folders put on sys.path, the current one last
+_current: str | None = None  # the agent folder last put on sys.path
 
 
 class AgentFileMissing(ImportError):
@@ -61,13 +61,14 @@ def prepare(agent_dir: str) -> str:
     any agent folder prepared before it (the helpers and agent files one imports must
     be its own), once the modules of :data:`FRAMEWORK_IMPORTS` that a file of the
     folder is named after are imported."""
+    global _current
     classic.install()
     agent_dir = os.path.abspath(agent_dir)
-    _shield(agent_dir)
-    for earlier in _prepared:
-        if earlier != agent_dir and earlier in sys.path:
-            sys.path.remove(earlier)
-    _prepared[:] = [agent_dir]
+    if agent_dir != _current:  # once per folder: a worker loads from one at every test
+        _shield(agent_dir)
+        if _current is not None and _current in sys.path:
+            sys.path.remove(_current)
+        _current = agent_dir
     if not sys.path or sys.path[0] != agent_dir:
         if agent_dir in sys.path:
             sys.path.remove(agent_dir)

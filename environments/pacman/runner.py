@@ -251,13 +251,9 @@ def main(argv=None) -> int:
 
 def run(args) -> int:
     from environments import loading
+    from environments.arguments import check_outputs
     from environments.classic import util
-    from environments.crawler_runner import (
-        FILM_EXTENSIONS,
-        PICTURE_EXTENSIONS,
-        Progress,
-        check_outputs,
-    )
+    from environments.crawler_runner import FILM_EXTENSIONS, PICTURE_EXTENSIONS, Progress
     from environments.pacman import ghosts, layout, play
 
     check_outputs(
