@@ -24,7 +24,11 @@ AGENT_FILES = ("valueIterationAgents", "qlearningAgents", "analysis", "passiveAg
 # beside the agent files imports by its name even where Python has a module of that
 # name (a student's test.py); but one of these names in the folder (heapq.py,
 # traceback.py) would replace the module for the framework too, so such a module is
-# imported before the folder is put on the path.
+# imported before the folder is put on the path. So would a module they import in
+# turn (pymunk imports logging and platform when a crawler is first built): when a
+# file of the folder is named after any module found elsewhere, these are all imported
+# first, but for those a worker never imports (:data:`_NOT_IN_A_WORKER`), and the file
+# replaces only a module none of them imports.
 FRAMEWORK_IMPORTS = frozenset(
     """argparse atexit base64 collections concurrent contextlib copy csv ctypes
     dataclasses fcntl functools gc glob grp gymnasium hashlib heapq html importlib
@@ -33,6 +37,9 @@ FRAMEWORK_IMPORTS = frozenset(
     signal site stat string struct subprocess sys tempfile textwrap threading time
     tokenize traceback types typing uuid venv warnings weakref xml zipfile zlib""".split()
 )
+# Drawing, the gym wrapper, the schema validator and venv run in the grader and the
+# instructor's tools, never in a worker; msvcrt is Windows'.
+_NOT_IN_A_WORKER = frozenset({"matplotlib", "gymnasium", "jsonschema_rs", "venv", "msvcrt"})
 _current: str | None = None  # the agent folder last put on sys.path
 
 
@@ -84,18 +91,34 @@ def prepare(agent_dir: str) -> str:
 
 
 def _shield(agent_dir: str) -> None:
-    """Import each module of :data:`FRAMEWORK_IMPORTS` that a ``.py`` file of
-    ``agent_dir`` is named after (and that is not imported yet) from where it belongs."""
+    """Import what a ``.py`` file of ``agent_dir`` would replace for the framework: the
+    module of :data:`FRAMEWORK_IMPORTS` it is named after, and when it is named after
+    any module found elsewhere on the path (``logging.py``), every module of that list a
+    worker imports, with all they import in turn, from where they belong."""
     try:
         names = {name[:-3] for name in os.listdir(agent_dir) if name.endswith(".py")}
     except OSError:
         return
-    for name in sorted(names & FRAMEWORK_IMPORTS):
+    names -= set(AGENT_FILES) | set(sys.modules)
+    wanted = names & FRAMEWORK_IMPORTS
+    if any(_found_elsewhere(name) for name in sorted(names - wanted)):
+        wanted |= FRAMEWORK_IMPORTS - _NOT_IN_A_WORKER
+    for name in sorted(wanted):
         if name not in sys.modules:
             try:
                 importlib.import_module(name)
             except Exception:  # not installed here (msvcrt, gymnasium): nothing to shield
                 pass
+
+
+def _found_elsewhere(name: str) -> bool:
+    """Whether the path, as it is before an agent folder comes first, has module ``name``."""
+    if not name.isidentifier():  # "my.notes": its parent "my" would be imported
+        return False
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):
+        return False
 
 
 def load_agent_module(agent_dir: str, name: str):

@@ -158,6 +158,21 @@ def test_a_helper_named_like_a_python_module_the_framework_does_not_use_imports(
     assert done.returncode == 0, messages(report)
 
 
+def test_a_file_named_like_a_module_the_framework_imports_in_turn_replaces_nothing(tmp_path):
+    """pymunk imports logging and platform when the first crawler is built, after the
+    agent folder is first on the path: files of those names are not what it gets, and a
+    helper named like a module nothing of the framework imports is still the student's."""
+    upload = tmp_path / "upload"
+    agent_files(upload)
+    for module in ("logging", "platform"):
+        (upload / f"{module}.py").write_text(f"raise ImportError('my {module}')\n")
+    (upload / "test.py").write_text("HELPED = True\n")
+    q = upload / "qlearningAgents.py"
+    q.write_text("from test import HELPED\n" + q.read_text())
+    done, report = graded(upload, "q9")
+    assert done.returncode == 0, messages(report)
+
+
 def test_two_agent_folders_loaded_in_one_process_each_import_their_own_files(tmp_path):
     import sys
 
