@@ -198,11 +198,20 @@ def test_every_stored_test_has_a_limit_that_generate_sized():
 def test_a_correct_agent_ten_times_slower_never_runs_out_of_time(tmp_path):
     """The reference with every call ten times as long (5 to 12 times the CPU time per
     test, the framework's share unchanged) gets full marks within the stored limits,
-    on this machine as busy as it is: the limits are CPU time, 50 times the reference's."""
+    on this machine as busy as it is: the limits are CPU time, 50 times the reference's.
+    All but the crawler's and q15's Pac-Man training (q9, q15: 10.6 s of the slowed
+    grade's 22 s of CPU time), whose limits (30 s and 40 s) are 4 times and more what
+    they take slowed; ``verify``, which CI runs, checks that every stored limit is at
+    least 25 times what the reference takes on the machine."""
+    from autograder import discovery
+
     from .fixtures.slow import slowed_copy
 
     folder = slowed_copy(os.path.join(ROOT, "reference"), str(tmp_path / "slow"), 10)
-    result = run_cli("--student-dir", folder, "--json", "-", timeout=600)
+    every = discovery.question_ids(os.path.join(ROOT, "test_cases"))
+    wanted = [q for q in every if q not in ("q9", "q15")]
+    assert len(wanted) >= 12
+    result = run_cli("--student-dir", folder, "-q", ",".join(wanted), "--json", "-", timeout=600)
     report = json.loads(result.stdout)
     lost = [
         f"{q['id']}/{t['id']}: {t['message']}"
@@ -220,7 +229,8 @@ def test_a_batch_with_four_hostile_submissions_grades_the_others_as_alone(tmp_pa
     """batch -j 2 over four honest submissions and four hostile ones (an endless loop in
     computeQValueFromValues, a fork bomb, a memory hog, an endless loop at import), q1
     and q6: each honest one gets the scores it gets alone, and every row is graded
-    within the time its budgets promise (bench/batch_isolation.py: 16 and 4)."""
+    within the time its budgets promise (bench/batch_isolation.py: 16 and 4). Each grade
+    has 600 MB, not 3 GB: the memory hog's six tests each zero pages up to the limit."""
     import csv
     import subprocess
     import sys
@@ -238,7 +248,7 @@ def test_a_batch_with_four_hostile_submissions_grades_the_others_as_alone(tmp_pa
     started = time.perf_counter()
     result = subprocess.run(
         [sys.executable, "-m", "autograder", "batch", folder, "--csv", gradebook, "-j", "2",
-         "-q", "q1,q6", "--timeout", "120"],
+         "-q", "q1,q6", "--timeout", "120", "--memory-mb", "600"],
         cwd=ROOT, capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     elapsed = time.perf_counter() - started

@@ -45,7 +45,21 @@ def add_arguments(parser) -> None:
         default=900,
         help="seconds per submission (900): its grader stops a little before, with a report",
     )
+    parser.add_argument(
+        "--memory-mb",
+        type=_memory_mb,
+        metavar="MB",
+        help="memory limit of each submission's agent process (autograder.py's default; "
+        "0: none)",
+    )
     course.add_argument(parser, "its numbers and leaderboard are the gradebook's columns")
+
+
+def _memory_mb(text: str) -> int:
+    """``--memory-mb``: autograder.py's own check."""
+    from autograder.cli import _memory_mb as check
+
+    return check(text)
 
 
 MAX_TIMEOUT = 7 * 24 * 3600  # seconds; far more would overflow the waits' clocks
@@ -316,7 +330,12 @@ def _unpack(path: str, scratch: str) -> str:
 
 
 def grade_submission(
-    identifier: str, path: str, questions, timeout: float, course_file: str | None = None
+    identifier: str,
+    path: str,
+    questions,
+    timeout: float,
+    course_file: str | None = None,
+    memory_mb: int | None = None,
 ) -> dict:
     started = time.perf_counter()
     row = {"id": identifier, "scores": {}, "total": 0.0, "status": "graded"}
@@ -328,6 +347,8 @@ def grade_submission(
                 row["status"] = "error: no agent files (.py) in the submission"
             extra = ["-q", ",".join(questions)] if questions else []
             extra += ["--course", course_file or course.NONE]
+            if memory_mb is not None:
+                extra += ["--memory-mb", str(memory_mb)]
             report = grade_folder(ROOT, folder, extra, timeout)
             row["scores"] = {q["id"]: q["score"] for q in report["questions"]}
             row["leaderboard"] = {e["name"]: e["value"] for e in report.get("leaderboard", [])}
@@ -390,7 +411,9 @@ def why_questions_failed(report: dict) -> str:
 def run(args) -> int:
     questions = [q for v in args.question or [] for q in v.split(",") if q] or None
     chosen = course.chosen_file(getattr(args, "course", None))
-    return batch(args.submissions, args.csv, args.jobs, questions, args.timeout, chosen)
+    return batch(
+        args.submissions, args.csv, args.jobs, questions, args.timeout, chosen, args.memory_mb
+    )
 
 
 def columns(questions=None, course_file: str | None = None) -> tuple[list[str], list[str]]:
@@ -448,9 +471,11 @@ def batch(
     questions=None,
     timeout: float = 900,
     course_file: str | None = None,
+    memory_mb: int | None = None,
 ) -> int:
     """Grade every submission of ``folder`` into ``csv_path`` (``course_file``: the
-    course to follow, None for none)."""
+    course to follow, None for none; ``memory_mb``: each grade's memory limit, None
+    for autograder.py's default)."""
     check_csv_path(csv_path)
     ids, boards = columns(questions, course_file)
     header = ["submission", *ids, "total", *boards, "duration_s", "status"]
@@ -473,7 +498,9 @@ def batch(
         def graded(identifier: str, path: str) -> dict:
             _SLOT.server = servers.get()
             try:
-                return grade_submission(identifier, path, questions, timeout, course_file)
+                return grade_submission(
+                    identifier, path, questions, timeout, course_file, memory_mb
+                )
             finally:
                 servers.put(_SLOT.server)
                 _SLOT.server = None
