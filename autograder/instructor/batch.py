@@ -49,8 +49,7 @@ def add_arguments(parser) -> None:
         "--memory-mb",
         type=_memory_mb,
         metavar="MB",
-        help="memory limit of each submission's agent process (autograder.py's default; "
-        "0: none)",
+        help="memory limit of each submission's agent process (0: none; default: autograder.py's)",
     )
     course.add_argument(parser, "its numbers and leaderboard are the gradebook's columns")
 
