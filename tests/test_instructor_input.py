@@ -157,14 +157,40 @@ def batch(tmp_path, *args):
         ("-j", "0"),
         ("-j", "-2"),
         ("-j", "two"),
+        ("--memory-mb", "5"),
+        ("--memory-mb", "lots"),
     ],
 )
 def test_an_out_of_range_batch_flag_is_a_usage_error(tmp_path, flag, value):
     gradebook = tmp_path / "grades.csv"
     result = batch(tmp_path, "--csv", str(gradebook), flag, value)
-    named = "--timeout" if flag == "--timeout" else "-j/--jobs"
-    assert_clear_error(result, "usage:", f"error: argument {named}: {value!r}")
+    named = flag if flag.startswith("--") else "-j/--jobs"
+    shown = f"{value} MB" if value == "5" else repr(value)
+    assert_clear_error(result, "usage:", f"error: argument {named}: {shown}")
     assert not gradebook.exists()
+
+
+def test_batch_grades_each_submission_within_its_memory_mb(tmp_path):
+    import csv
+
+    alice = tmp_path / "submissions" / "alice"
+    alice.mkdir(parents=True)
+    with open(os.path.join(ROOT, "reference", "valueIterationAgents.py"), encoding="utf-8") as f:
+        source = f.read()
+    hoard = "_HOARD = bytearray(400 << 20)  # 400 MB as the file loads\n"
+    (alice / "valueIterationAgents.py").write_text(hoard + source)
+    scores = []
+    for limit in ("256", "0"):
+        gradebook = tmp_path / f"grades-{limit}.csv"
+        result = subprocess.run(
+            [sys.executable, "-m", "autograder", "batch", str(alice.parent), "-q", "q1",
+             "--csv", str(gradebook), "--memory-mb", limit],
+            cwd=ROOT, capture_output=True, text=True, timeout=120,
+        )  # fmt: skip
+        assert result.returncode == 0, result.stderr
+        (row,) = csv.DictReader(gradebook.open(encoding="utf-8"))
+        scores.append((float(row["q1"]), "ran out of memory" in row["status"]))
+    assert scores == [(0, True), (6, False)]
 
 
 @pytest.mark.parametrize(
