@@ -1,5 +1,6 @@
-"""Argument types shared by the runners (argparse ``type=``): each refuses what the run
-cannot use with a sentence argparse shows after the flag's name (exit 2)."""
+"""What the runners share about their arguments: types (argparse ``type=``), each
+refusing what the run cannot use with a sentence argparse shows after the flag's name
+(exit 2); the check of output paths before a run; and writing the outputs after it."""
 
 from __future__ import annotations
 
@@ -70,3 +71,30 @@ def check_outputs(fail, outputs) -> None:
         if key in seen:
             fail(f"{flag} {path}: {seen[key]} writes the same file")
         seen[key] = flag
+
+
+class OutputFailed(Exception):
+    """An output file that could not be written (not the agent's fault)."""
+
+
+def write_outputs(outputs) -> None:
+    """Write every output to a temporary file beside it, then rename them all into place:
+    a failure leaves no output file, whole or partial."""
+    temps = []
+    try:
+        for path, write, _ in outputs:
+            folder, name = os.path.split(os.path.abspath(path))
+            base, extension = os.path.splitext(name)
+            # The extension stays last: matplotlib picks the picture format by it.
+            temp = os.path.join(folder, f".{base}.{os.getpid()}.partial{extension}")
+            temps.append(temp)
+            try:
+                write(temp)
+            except OSError as error:
+                raise OutputFailed(f"cannot write {path}: {error.strerror or error}") from None
+        for (path, _, _), temp in zip(outputs, temps):
+            os.replace(temp, path)
+    finally:
+        for temp in temps:
+            if os.path.exists(temp):
+                os.remove(temp)

@@ -311,7 +311,7 @@ def main(argv=None) -> int:
             return 2
         if isinstance(error, util.NotDefinedError):
             print(f"gridworld: {error}; write it first", file=sys.stderr)
-        elif isinstance(error, (AgentFileMissing, AgentProblem, OutputFailed)):
+        elif isinstance(error, (AgentFileMissing, AgentProblem, arguments.OutputFailed)):
             print(f"gridworld: {error}", file=sys.stderr)
         else:
             import traceback
@@ -419,38 +419,11 @@ def _run(args, mdp, environment, rng) -> int:
                 f"saved {args.save}",
             )
         )
-    write_outputs(outputs)
+    arguments.write_outputs(outputs)
     for _, _, saved in outputs:
         if saved:
             print(saved)
     return 0
-
-
-class OutputFailed(Exception):
-    """An output file that could not be written (not the agent's fault)."""
-
-
-def write_outputs(outputs) -> None:
-    """Write every output to a temporary file beside it, then rename them all into place:
-    a failure leaves no output file, whole or partial."""
-    temps = []
-    try:
-        for path, write, _ in outputs:
-            folder, name = os.path.split(os.path.abspath(path))
-            base, extension = os.path.splitext(name)
-            # The extension stays last: matplotlib picks the picture format by it.
-            temp = os.path.join(folder, f".{base}.{os.getpid()}.partial{extension}")
-            temps.append(temp)
-            try:
-                write(temp)
-            except OSError as error:
-                raise OutputFailed(f"cannot write {path}: {error.strerror or error}") from None
-        for (path, _, _), temp in zip(outputs, temps):
-            os.replace(temp, path)
-    finally:
-        for temp in temps:
-            if os.path.exists(temp):
-                os.remove(temp)
 
 
 if __name__ == "__main__":

@@ -184,6 +184,24 @@ def test_pacman_bad_agent_arguments_are_usage_errors(args, words, capsys):
     assert code == 2 and words in err
 
 
+def test_a_pacman_output_that_fails_to_write_leaves_none(tmp_path, monkeypatch, capsys):
+    from environments.pacman import drawing
+
+    def disk_full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(drawing, "film_game", disk_full)
+    names = ("p.json", "p.png", "p.gif", "p.html")
+    outputs = [f"--{n[2:]}" if n != "p.png" else "--plot" for n in names]
+    argv = ["--agent-dir", REFERENCE, "-p", "PacmanQAgent", "-x", "20", "-n", "21"]
+    for flag, name in zip(outputs, names):
+        argv += [flag, str(tmp_path / name)]
+    code, out, err = pacman(argv, capsys)
+    assert code == 1 and "Traceback" not in err
+    assert f"cannot write {tmp_path / 'p.gif'}: No space left on device" in err
+    assert os.listdir(tmp_path) == [] and "saved" not in out
+
+
 @pytest.mark.parametrize(
     "flag, name, words",
     [

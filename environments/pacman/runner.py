@@ -22,6 +22,8 @@ import random
 import sys
 import time
 
+from environments.arguments import OutputFailed
+
 DEFAULT_SEED = "cs188"
 CURVE_WINDOW = 100
 # Pac-Man's moves in one game before it is stopped (the classic has no limit; a game on
@@ -237,6 +239,9 @@ def main(argv=None) -> int:
     except UsageError as error:
         print(f"pacman: {error}", file=sys.stderr)
         return 2
+    except OutputFailed as error:
+        print(f"pacman: {error}; no output was written", file=sys.stderr)
+        return 1
     except Exception as error:  # agent code: one paragraph naming its file, no traceback
         from environments.crawler_runner import describe_agent_error
 
@@ -373,46 +378,67 @@ def report(args, board, results, training, seconds) -> None:
             f"average score {average:.1f}"
         )
     data = summary(board.name, results)
+    first = next((r for r in tests if r.history), None)
+    agents_count = len(first.history[0]._agents) if first else 1
+    for flag, wanted in (("--gif", args.gif), ("--html", args.html)):
+        if wanted and first is None:
+            what = "films" if flag == "--gif" else "replays"
+            print(
+                f"pacman: {flag} {what} a test game, and there is none (-n <= -x)", file=sys.stderr
+            )
+    # (path, write it to a given path, what to say once written): written together
+    # through temporary files, so that a failure leaves none of them.
+    outputs: list = []
+    frames_of: dict = {}
     if args.json:
-        with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump(data, handle, indent=1)
-            handle.write("\n")
-        print(f"saved {args.json}")
+
+        def write_json(path):
+            with open(path, "w", encoding="utf-8") as handle:
+                json.dump(data, handle, indent=1)
+                handle.write("\n")
+
+        outputs.append((args.json, write_json, f"saved {args.json}"))
     if args.plot:
         from environments.pacman import drawing
 
-        drawing.learning_plot(
-            data["curve"], args.plot, f"{args.pacman} on {board.name}, seed {args.seed}"
+        title = f"{args.pacman} on {board.name}, seed {args.seed}"
+        outputs.append(
+            (
+                args.plot,
+                lambda path: drawing.learning_plot(data["curve"], path, title),
+                f"saved {args.plot}",
+            )
         )
-        print(f"saved {args.plot}")
-    first = next((r for r in tests if r.history), None)
-    agents_count = len(first.history[0]._agents) if first else 1
-    if args.gif:
-        if first is None:
-            print("pacman: --gif films a test game, and there is none (-n <= -x)", file=sys.stderr)
-        else:
-            from environments.pacman import drawing
+    if args.gif and first is not None:
+        from environments.pacman import drawing
 
+        def write_gif(path):
             frames = turns_of_pacman(first.history, agents_count)
-            count = drawing.film_game(board, frames, args.gif, title=board.name)
-            print(f"saved {args.gif} ({count} frames)")
-    if args.html:
-        if first is None:
-            print(
-                "pacman: --html replays a test game, and there is none (-n <= -x)", file=sys.stderr
-            )
-        else:
-            from environments.pacman import replay
+            frames_of["gif"] = drawing.film_game(board, frames, path, title=board.name)
 
-            count = replay.replay_page(
-                board,
-                first.history,
-                data["curve"],
-                f"{args.pacman} on {os.path.basename(board.name)}: "
-                f"the first test game after {training} training games",
-                args.html,
+        outputs.append((args.gif, write_gif, None))
+    if args.html and first is not None:
+        from environments.pacman import replay
+
+        heading = (
+            f"{args.pacman} on {os.path.basename(board.name)}: "
+            f"the first test game after {training} training games"
+        )
+
+        def write_html(path):
+            frames_of["html"] = replay.replay_page(
+                board, first.history, data["curve"], heading, path
             )
-            print(f"saved {args.html} ({count} frames)")
+
+        outputs.append((args.html, write_html, None))
+    from environments.arguments import write_outputs
+
+    write_outputs(outputs)
+    for path, _, saved in outputs:
+        if saved is None:
+            kind = "gif" if path == args.gif else "html"
+            saved = f"saved {path} ({frames_of[kind]} frames)"
+        print(saved)
 
 
 if __name__ == "__main__":
