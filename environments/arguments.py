@@ -8,6 +8,11 @@ import argparse
 import math
 import os
 
+# What --save and --plot can write (matplotlib picks the format by the extension), and
+# --gif.
+PICTURE_EXTENSIONS = (".png", ".svg", ".pdf", ".jpg", ".jpeg")
+FILM_EXTENSIONS = (".gif",)
+
 
 def whole(minimum: int):
     """A type: a whole number, ``minimum`` or more."""

@@ -16,11 +16,7 @@ import sys
 import time
 
 from environments import arguments
-from environments.arguments import check_outputs
-
-# Extensions that matplotlib's Agg backend writes for a still picture.
-PICTURE_EXTENSIONS = (".png", ".pdf", ".svg", ".jpg", ".jpeg")
-FILM_EXTENSIONS = (".gif",)
+from environments.arguments import FILM_EXTENSIONS, PICTURE_EXTENSIONS, check_outputs
 
 
 def agent_place(error: BaseException) -> str:

@@ -25,7 +25,7 @@ VALUE_AGENTS = {
 # An episode stops after this many steps, so that no policy can run forever.
 STEP_LIMIT = 10_000
 # The picture formats --save writes (matplotlib picks the format by the extension).
-PICTURE_EXTENSIONS = (".png", ".svg", ".pdf")
+PICTURE_EXTENSIONS = arguments.PICTURE_EXTENSIONS
 
 
 class AgentProblem(Exception):

@@ -109,8 +109,8 @@ def test_an_episode_stops_at_the_step_limit(cli, tmp_path):
     "flag, path, says",
     [
         ("--save", "nodir/v.png", "no folder"),
-        ("--save", "x.txt", ".png, .svg or .pdf"),
-        ("--save", "noextension", ".png, .svg or .pdf"),
+        ("--save", "x.txt", ".png, .svg, .pdf, .jpg or .jpeg"),
+        ("--save", "noextension", ".png, .svg, .pdf, .jpg or .jpeg"),
         ("--save", "out2", "is a folder"),
         ("--json", "nodir/a.json", "no folder"),
         ("--json", "out2", "is a folder"),

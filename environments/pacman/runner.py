@@ -256,9 +256,9 @@ def main(argv=None) -> int:
 
 def run(args) -> int:
     from environments import loading
-    from environments.arguments import check_outputs
+    from environments.arguments import FILM_EXTENSIONS, PICTURE_EXTENSIONS, check_outputs
     from environments.classic import util
-    from environments.crawler_runner import FILM_EXTENSIONS, PICTURE_EXTENSIONS, Progress
+    from environments.crawler_runner import Progress
     from environments.pacman import ghosts, layout, play
 
     check_outputs(
