@@ -24,6 +24,8 @@ def answer_schema() -> dict:
                 "model": _common.pairs(
                     _common.STATE, _common.TEXT, _common.STATE, _common.NUMBER, _common.NUMBER
                 ),
+                "qvalues": _common.READOUT["properties"]["qvalues"],
+                "policy": _common.READOUT["properties"]["policy"],
             },
             "required": ["values"],
         }
@@ -60,7 +62,13 @@ class Passive:
             return self.hint(data, position, outputs[position]) if self.hint else ""
 
         return _common.grade_checkpoints(
-            test, session, self.payload(data), self.label, ("model", "values"), hint, ()
+            test,
+            session,
+            self.payload(data),
+            self.label,
+            ("model", "values", "qvalues", "policy"),
+            hint,
+            (),
         )
 
     def from_spec(self, spec: dict) -> dict:
@@ -232,9 +240,15 @@ def from_spec(spec: dict, count_name: str) -> dict:
 
 def generate(data: dict, run, count_name: str, extra=("values",)) -> dict:
     outputs = run(payload_of(data, count_name))["checkpoints"]
+    tolerance = compare.tolerance_of(data)
     for checkpoint, output in zip(data["checkpoints"], outputs):
+        if "qvalues" in output:  # the Q-values and the greedy actions, ties accepted
+            read = _common.expectations(output | {"values": []}, tolerance, values=False)
         for name in extra:  # in this order in the file
-            if name == "values":
+            if name in ("qvalues", "policy"):
+                if name in output:
+                    checkpoint[name] = read[name]
+            elif name == "values":
                 checkpoint["values"] = [{"state": s, "value": v} for s, v in output["values"]]
             elif name == "model":
                 checkpoint["model"] = [

@@ -1,6 +1,7 @@
 """Model-based learning (``ModelBasedLearner``): the empirical model T^ and R^ learned
-from recorded episodes, and the values of value iteration (the student's own
-``ValueIterationAgent``, ``iterations`` rounds) on the learned MDP.
+from recorded episodes, and the values, Q-values and greedy actions of value iteration
+(the student's own ``ValueIterationAgent``, ``iterations`` rounds) on the learned MDP,
+whose rewards may depend on the action and the outcome, as a gridworld's do not.
 
 At each checkpoint (after that many episodes, fed from the start to a fresh learner) the
 grader reads the values of every state seen so far, then T^ and R^ for every transition
@@ -44,7 +45,19 @@ def work(payload: dict, ctx) -> dict:
                 discount,
                 payload["iterations"],
             )
-            values = _passive.read_values(agent, ctx, _passive.states_of(episodes[:count]))
+            states = _passive.states_of(episodes[:count])
+            values = _passive.read_values(agent, ctx, states)
+            # Its Q-values and greedy actions too, at every state seen, for the actions
+            # taken there so far: where rewards depend on the action or the outcome, a
+            # policy that leaves out the reward is wrong (in a gridworld it is not seen).
+            taken = _actions_taken(episodes[:count])
+            readout = _common.read_agent(
+                agent,
+                ctx,
+                [decode_state(s) for s in states],
+                lambda state, taken=taken: taken.get(state, []),
+                with_values=False,
+            )
         model = []
         for shown_s, action, shown_t in triples:
             s, t = decode_state(shown_s), decode_state(shown_t)
@@ -63,8 +76,23 @@ def work(payload: dict, ctx) -> dict:
                 t,
             )
             model.append([shown_s, action, shown_t, encode_number(p), encode_number(r)])
-        outputs.append({"model": model, "values": values})
+        output = {"model": model, "values": values}
+        if "iterations" in payload:
+            output.update(qvalues=readout["qvalues"], policy=readout["policy"])
+        outputs.append(output)
     return {"checkpoints": outputs}
+
+
+def _actions_taken(episodes) -> dict:
+    """``{state: [action, ...]}``: the actions taken in each state, in the order first
+    taken (the actions of the learned MDP)."""
+    taken: dict = {}
+    for episode in episodes:
+        for state, action, _, _ in episode:
+            actions = taken.setdefault(decode_state(state), [])
+            if action not in actions:
+                actions.append(action)
+    return taken
 
 
 def simulate(data: dict, count: int, normalize: str) -> dict:
@@ -158,6 +186,10 @@ HINTS = {
     "listed": "your T^ and R^ are right, but the values of value iteration on your learned "
     "MDP match a model that lists an outcome twice, once for every time it was seen: "
     "getObservedOutcomes must list each outcome of (state, action) once",
+    "policy": "your model, values and Q-values are right, but your ValueIterationAgent's "
+    "greedy action is not the action of the best Q-value: here rewards depend on the "
+    "action, so computeActionFromValues must compare whole Q-values, reward included "
+    "(q1's gridworlds give every action of a state the same reward, which hides this)",
 }
 
 
@@ -190,6 +222,11 @@ def hint(data, position, output) -> str:
     ):
         if _passive.matches(output, simulate_values(data, count, "seen"), tolerance):
             return HINTS["listed"]
+        return ""
+    checkpoint = data["checkpoints"][position]
+    found = compare.compare_checkpoint(checkpoint, compare.index_outputs(output), tolerance)
+    if found and all(mismatch.what == "policy" for mismatch in found):
+        return HINTS["policy"]
     return ""
 
 
@@ -218,7 +255,34 @@ def caught(data) -> dict:
             found["listed"] = found["listed"] or any(
                 not compare.close(wrong.get(s, 0.0), right.get(s, 0.0), tolerance) for s in states
             )
+        if checkpoint.get("policy") and "iterations" in data:
+            found["policy"] = found["policy"] or _policy_without_reward_fails(
+                data, count, checkpoint["policy"], tolerance
+            )
     return found
 
 
-KIND = _passive.Passive(COUNT, work, hint, extra=("model", "values"), caught=caught)
+def _policy_without_reward_fails(data, count, policy, tolerance) -> bool:
+    """Whether a greedy action taken from the next states' values alone (the reward and
+    the discount left out) is refused at some state of ``policy``, however it breaks ties."""
+    values = simulate_values(data, count)
+    t_hat = simulate(data, count, "pair")
+    for entry in policy:
+        accepted = entry["actions"]
+        state = decode_state(entry["state"])
+        outcomes: dict = {}
+        for (s, a, t), p in t_hat.items():
+            if s == state:
+                outcomes[a] = outcomes.get(a, 0.0) + p * values.get(t, 0.0)
+        if not outcomes or accepted == [None]:
+            continue
+        best = max(outcomes.values())
+        chosen = [a for a, v in outcomes.items() if compare.close(v, best, tolerance)]
+        if all(a not in accepted for a in chosen):
+            return True
+    return False
+
+
+KIND = _passive.Passive(
+    COUNT, work, hint, extra=("model", "values", "qvalues", "policy"), caught=caught
+)
