@@ -339,6 +339,7 @@ def replay_payload(data: dict) -> dict:
         "transitions": data["transitions"],
         "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
         "seed": data.get("seed", 0),
+        **({"act": True} if data.get("act") else {}),
     }
 
 

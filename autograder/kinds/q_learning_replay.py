@@ -15,6 +15,9 @@ actions. A fresh agent each time, because reading can change an agent (a
 ``util.Counter`` stores a 0 for every pair it is asked about), and an agent the grader
 changed could score a mistake as right. The agent's ``random`` module is seeded
 (``seed``, 0 by default) before each, so that ties are broken the same way on every run.
+With ``act``, ``getAction(state)`` is called before each update, its answer unused: an
+agent whose choosing changes what it learns (an exploration agent counting N(s, a) when
+it acts, not only when it updates) then differs.
 """
 
 from __future__ import annotations
@@ -74,11 +77,19 @@ def decoded(transitions) -> list:
     return [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in transitions]
 
 
-def replay(ctx, agent, transitions, start: int, stop: int) -> None:
-    """Feed ``agent`` the :func:`decoded` ``transitions[start:stop]`` through ``update``."""
+def replay(ctx, agent, transitions, start: int, stop: int, act: bool = False) -> None:
+    """Feed ``agent`` the :func:`decoded` ``transitions[start:stop]`` through ``update``;
+    with ``act``, ``getAction(state)`` is called before each, as when the agent acts."""
     doing = _common.Doing("calling update({!r}, {!r}, {!r}, {!r}) (update {})")
+    acting = _common.Doing("calling getAction({!r}) (before update {})")
     for index in range(start, stop):
         state, action, next_state, reward = transitions[index]
+        if act:
+            get_action = agent.getAction
+            acting.args = (state, index + 1)
+            ctx.doing = acting
+            get_action(state)
+            ctx.doing = None
         update = agent.update
         doing.args = (state, action, next_state, reward, index + 1)
         ctx.doing = doing
@@ -100,7 +111,7 @@ def work(payload: dict, ctx) -> dict:
         # that has been read is never fed again.
         random.seed(payload["seed"])
         agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-        replay(ctx, agent, transitions, 0, after)
+        replay(ctx, agent, transitions, 0, after, payload.get("act", False))
         output = _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
         if "extractor" in payload["agent"]:
             weights = ctx.call("calling getWeights()", agent.getWeights)
