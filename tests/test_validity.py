@@ -183,6 +183,7 @@ def test_a_tie_failure_of_a_hidden_test_names_no_expected_action(base):
 
 # The kinds that name known mistakes, and the questions whose tests are of those kinds.
 HINTED = {
+    "value_iteration": ("q1",),
     "q_learning_replay": ("q6", "q14"),
     "crawler_replay": ("q9",),
     "approximate_q_replay": ("q10",),
@@ -199,7 +200,7 @@ def test_no_hint_names_a_mistake_in_the_right_answer(base):
     import types
 
     from autograder import kinds
-    from autograder.kinds import q_learning_replay
+    from autograder.kinds import q_learning_replay, value_iteration
 
     from .fixtures.variants import REFERENCE
 
@@ -216,8 +217,8 @@ def test_no_hint_names_a_mistake_in_the_right_answer(base):
                 answer = session.respond(test, kind.payload(test.data))
                 outputs = answer["result"]["checkpoints"]
                 for position in range(len(outputs)):
-                    if kind.source is q_learning_replay:
-                        hint = q_learning_replay.mistake_hint(test.data, position, outputs, failing)
+                    if kind.source in (q_learning_replay, value_iteration):
+                        hint = kind.source.mistake_hint(test.data, position, outputs, failing)
                     else:
                         hint = kind.hint(test.data, position, outputs[position])
                     assert hint == "", (qid, test.id, position, hint)
