@@ -24,8 +24,8 @@ def answer_schema() -> dict:
                 "model": _common.pairs(
                     _common.STATE, _common.TEXT, _common.STATE, _common.NUMBER, _common.NUMBER
                 ),
-                "qvalues": _common.READOUT["properties"]["qvalues"],
-                "policy": _common.READOUT["properties"]["policy"],
+                "qvalues": _common.pairs(_common.STATE, _common.TEXT, _common.NUMBER),
+                "policy": _common.pairs(_common.STATE, _common.ACTION),
             },
             "required": ["values"],
         }
