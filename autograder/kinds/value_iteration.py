@@ -81,6 +81,8 @@ MISTAKES = {
 READINGS = {
     "policy": "the values and Q-values are right but the greedy action is not: getPolicy "
     "(computeActionFromValues) must return an action of the best Q-value",
+    "none": "the values and Q-values are right but the greedy action is not: getPolicy "
+    "(computeActionFromValues) must return None at a state without legal actions",
 }
 
 
@@ -134,7 +136,10 @@ def mistake_hint(data: dict, position: int, outputs: list, mismatches) -> str:
     """For batch value iteration: the known mistake whose values the agent's match at
     every checkpoint (where they are all numbers), or a right reading's slip; else ""."""
     if mismatches and all(m.what == "policy" for m in mismatches):
-        return READINGS["policy"]
+        without = [m.expected == [None] for m in mismatches]  # states without actions
+        if all(without):
+            return READINGS["none"]
+        return "" if any(without) else READINGS["policy"]
     if data["agent"]["class"] != "ValueIterationAgent":
         return ""
     readings = []
