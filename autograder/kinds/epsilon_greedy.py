@@ -6,11 +6,12 @@ non-greedy action with probability ``epsilon * (k - 1) / k`` (k legal actions: a
 action is drawn from all of them, the greedy one included), so the total number of
 non-greedy choices is binomial. The test passes when it lies within ``bounds``, computed
 when the test was generated so that a correct agent fails with probability at most
-``bounds.false_failure_probability``. A test may also list ``ties``: states whose best
-actions tie (none of them ever updated); each tied action must be chosen at least
-``min_each`` times, as an agent that breaks ties at random does but with a stated
-probability. The agent's ``random`` module is seeded with ``seed`` first, so a run is
-reproducible.
+``bounds.false_failure_probability``, and when each action, where it is not greedy, is
+chosen as often as a uniform draw chooses it (:func:`uniform_failure`). A test may also
+list ``ties``: states whose best actions tie (none of them ever updated); each tied
+action must be chosen at least ``min_each`` times, as an agent that breaks ties at
+random does but with a stated probability. The agent's ``random`` module is seeded
+with ``seed`` first, so a run is reproducible.
 """
 
 from __future__ import annotations
@@ -192,7 +193,9 @@ def grade(test, session) -> Outcome:
     share = non_greedy / total if total else 0.0
     expected = bounds["expected_share"]
     if low <= non_greedy <= high:
-        message = tie_failure(data, tallies, session.hide_expected)
+        message = uniform_failure(data, tallies) or tie_failure(
+            data, tallies, session.hide_expected
+        )
         return Outcome(not message, message)
     k = data["states"][0]["legal_actions"]
     random_share = (k - 1) / k
@@ -218,6 +221,50 @@ def grade(test, session) -> Outcome:
         f"{1 - bounds['false_failure_probability']:.6f}. {diagnosis}"
     )
     return Outcome(False, message)
+
+
+def uniform_failure(data: dict, tallies: dict) -> str:
+    """The message for the first action a random draw takes too seldom or too often, or "".
+
+    A correct agent draws its random action uniformly, so in a state of k legal actions
+    each action that is not greedy there is chosen with probability epsilon / k. Pooled
+    over the listed states (ties aside) where an action is neither illegal nor greedy,
+    and over those of the same k, its count is binomial; each is checked at the test's
+    false-failure probability, computed here from the test's own numbers. (The total
+    above can be right while the draw is not: ``actions[round(random.random() * 3)]``
+    takes north and east one time in six, west and south one in three.)"""
+    epsilon = data["agent"]["epsilon"]
+    calls = data.get("calls_per_state", 0)
+    tied = {decode_state(e["state"]) for e in tie_entries(data)}
+    groups: dict = {}  # (action, k) -> [calls where it is not greedy, times chosen]
+    for entry in data["states"]:
+        state = decode_state(entry["state"])
+        if state in tied:
+            continue
+        k = entry["legal_actions"]
+        for action in _legal_actions(data, state):
+            if action in entry["greedy"]:
+                continue
+            group = groups.setdefault((action, k), [0, 0])
+            group[0] += calls
+            group[1] += tallies[state].get(action, 0)
+    for (action, k), (n, chosen) in sorted(groups.items()):
+        low, high = binomial_bounds(n, epsilon / k, ALPHA)
+        if not low <= chosen <= high:
+            how = "seldom" if chosen < low else "often"
+            return (
+                f"with epsilon = {epsilon}, getAction chose {action} {chosen} times in {n} "
+                f"calls in states where it is not the greedy action ({chosen / n:.1%}); an "
+                f"agent that draws its random action uniformly from the {k} legal actions "
+                f"does so epsilon / {k} = {epsilon / k:.1%} of the time, {low} to {high} "
+                f"times with probability above {1 - ALPHA:.6f}. Your random draw takes "
+                f"{action} too {how}: draw it with random.choice(actions)"
+            )
+    return ""
+
+
+def _legal_actions(data: dict, state) -> list:
+    return list(_common.check_gridworld(data["environment"], "").getPossibleActions(state))
 
 
 def tie_failure(data: dict, tallies: dict, hide_expected: bool = False) -> str:
