@@ -180,6 +180,8 @@ MISTAKES = {
     "0: in computeValueFromQValues, start the max from the first Q-value, not from 0",
     "reached": "your Q-values match an update that changes Q(nextState, action): update "
     "the pair (state, action) the agent acted from",
+    "old_kept_whole": "your Q-values match an update that keeps the whole old value: "
+    "Q <- (1 - alpha) * Q + alpha * sample, not Q + alpha * sample",
 }
 
 
@@ -239,6 +241,8 @@ def simulate(data: dict, variant: str, shared: dict | None = None) -> dict:
                 new = old + alpha * (old - sample)
             elif variant == "alpha_outside":
                 new = (1 - alpha) * old + alpha * reward + gamma * future
+            elif variant == "old_kept_whole":
+                new = old + alpha * sample
             else:
                 new = (1 - alpha) * old + alpha * sample
             q[(next_state, action) if variant == "reached" else (state, action)] = new
