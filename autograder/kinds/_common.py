@@ -340,6 +340,7 @@ def replay_payload(data: dict) -> dict:
         "after": [checkpoint["after"] for checkpoint in data["checkpoints"]],
         "seed": data.get("seed", 0),
         **({"act": True} if data.get("act") else {}),
+        **({"in_episodes": True} if data.get("in_episodes") else {}),
     }
 
 

@@ -17,7 +17,10 @@ changed could score a mistake as right. The agent's ``random`` module is seeded
 (``seed``, 0 by default) before each, so that ties are broken the same way on every run.
 With ``act``, ``getAction(state)`` is called before each update, its answer unused: an
 agent whose choosing changes what it learns (an exploration agent counting N(s, a) when
-it acts, not only when it updates) then differs.
+it acts, not only when it updates) then differs. With ``in_episodes``, ``startEpisode``
+and ``stopEpisode`` are called around each episode (an update that reaches a state
+without legal actions ends one): an agent that changes alpha from episode to episode
+then differs (the test's ``numTraining`` keeps the classic's training wheels on).
 """
 
 from __future__ import annotations
@@ -77,13 +80,22 @@ def decoded(transitions) -> list:
     return [(decode_state(s), a, decode_state(s2), r) for s, a, s2, r in transitions]
 
 
-def replay(ctx, agent, transitions, start: int, stop: int, act: bool = False) -> None:
+def replay(
+    ctx, agent, transitions, start: int, stop: int, act: bool = False, episodes=None
+) -> None:
     """Feed ``agent`` the :func:`decoded` ``transitions[start:stop]`` through ``update``;
-    with ``act``, ``getAction(state)`` is called before each, as when the agent acts."""
+    with ``act``, ``getAction(state)`` is called before each, as when the agent acts;
+    with ``episodes`` (a function telling whether a state ends an episode: it has no
+    legal action), ``startEpisode()`` and ``stopEpisode()`` around each episode, as the
+    environment loop calls them."""
     doing = _common.Doing("calling update({!r}, {!r}, {!r}, {!r}) (update {})")
     acting = _common.Doing("calling getAction({!r}) (before update {})")
+    starting = True
     for index in range(start, stop):
         state, action, next_state, reward = transitions[index]
+        if episodes is not None and starting:
+            ctx.call(f"calling startEpisode() (before update {index + 1})", agent.startEpisode)
+            starting = False
         if act:
             get_action = agent.getAction
             acting.args = (state, index + 1)
@@ -95,6 +107,9 @@ def replay(ctx, agent, transitions, start: int, stop: int, act: bool = False) ->
         ctx.doing = doing
         update(state, action, next_state, reward)
         ctx.doing = None
+        if episodes is not None and episodes(next_state):
+            ctx.call(f"calling stopEpisode() (after update {index + 1})", agent.stopEpisode)
+            starting = True
 
 
 payload = _common.replay_payload
@@ -111,7 +126,10 @@ def work(payload: dict, ctx) -> dict:
         # that has been read is never fed again.
         random.seed(payload["seed"])
         agent = make_agent(ctx, cls, payload["agent"], mdp.getPossibleActions)
-        replay(ctx, agent, transitions, 0, after, payload.get("act", False))
+        ends = None
+        if payload.get("in_episodes"):
+            ends = lambda state: not mdp.getPossibleActions(state)  # noqa: E731
+        replay(ctx, agent, transitions, 0, after, payload.get("act", False), ends)
         output = _common.read_agent(agent, ctx, mdp.getStates(), mdp.getPossibleActions)
         if "extractor" in payload["agent"]:
             weights = ctx.call("calling getWeights()", agent.getWeights)
