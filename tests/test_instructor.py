@@ -105,7 +105,7 @@ def test_verify_passes_on_the_stored_test_cases(cli):
     assert result.returncode == 0, result.stderr
     assert "verified 6 test files in 1 questions against the reference" in result.stdout
     assert "checked the 1 write-ups; the 4 commands they show run" in result.stdout
-    assert "q6: its tests tell 11 of the 11 known mistakes its hints name" in result.stdout
+    assert "q6: its tests tell 12 of the 12 known mistakes its hints name" in result.stdout
 
 
 def test_verify_names_the_file_and_field_of_a_wrong_expectation(cli, tmp_path):
