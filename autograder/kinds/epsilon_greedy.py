@@ -193,7 +193,7 @@ def grade(test, session) -> Outcome:
     share = non_greedy / total if total else 0.0
     expected = bounds["expected_share"]
     if low <= non_greedy <= high:
-        message = uniform_failure(data, tallies) or tie_failure(
+        message = uniform_failure(data, tallies, mdp.getPossibleActions) or tie_failure(
             data, tallies, session.hide_expected
         )
         return Outcome(not message, message)
@@ -223,7 +223,7 @@ def grade(test, session) -> Outcome:
     return Outcome(False, message)
 
 
-def uniform_failure(data: dict, tallies: dict) -> str:
+def uniform_failure(data: dict, tallies: dict, legal_actions) -> str:
     """The message for the first action a random draw takes too seldom or too often, or "".
 
     A correct agent draws its random action uniformly, so in a state of k legal actions
@@ -242,7 +242,7 @@ def uniform_failure(data: dict, tallies: dict) -> str:
         if state in tied:
             continue
         k = entry["legal_actions"]
-        for action in _legal_actions(data, state):
+        for action in legal_actions(state):
             if action in entry["greedy"]:
                 continue
             group = groups.setdefault((action, k), [0, 0])
@@ -261,10 +261,6 @@ def uniform_failure(data: dict, tallies: dict) -> str:
                 f"{action} too {how}: draw it with random.choice(actions)"
             )
     return ""
-
-
-def _legal_actions(data: dict, state) -> list:
-    return list(_common.check_gridworld(data["environment"], "").getPossibleActions(state))
 
 
 def tie_failure(data: dict, tallies: dict, hide_expected: bool = False) -> str:

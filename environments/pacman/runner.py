@@ -22,7 +22,7 @@ import random
 import sys
 import time
 
-from environments.arguments import OutputFailed
+from environments.arguments import OutputFailed, write_outputs
 
 DEFAULT_SEED = "cs188"
 CURVE_WINDOW = 100
@@ -386,35 +386,35 @@ def report(args, board, results, training, seconds) -> None:
             print(
                 f"pacman: {flag} {what} a test game, and there is none (-n <= -x)", file=sys.stderr
             )
-    # (path, write it to a given path, what to say once written): written together
-    # through temporary files, so that a failure leaves none of them.
+    # (path, write it to a given path, unused): written together through temporary files,
+    # so that a failure leaves none of them; each write says what to print once all are.
     outputs: list = []
-    frames_of: dict = {}
+    said: dict = {}
     if args.json:
 
         def write_json(path):
             with open(path, "w", encoding="utf-8") as handle:
                 json.dump(data, handle, indent=1)
                 handle.write("\n")
+            said[args.json] = f"saved {args.json}"
 
-        outputs.append((args.json, write_json, f"saved {args.json}"))
+        outputs.append((args.json, write_json, None))
     if args.plot:
         from environments.pacman import drawing
 
-        title = f"{args.pacman} on {board.name}, seed {args.seed}"
-        outputs.append(
-            (
-                args.plot,
-                lambda path: drawing.learning_plot(data["curve"], path, title),
-                f"saved {args.plot}",
-            )
-        )
+        def write_plot(path):
+            title = f"{args.pacman} on {board.name}, seed {args.seed}"
+            drawing.learning_plot(data["curve"], path, title)
+            said[args.plot] = f"saved {args.plot}"
+
+        outputs.append((args.plot, write_plot, None))
     if args.gif and first is not None:
         from environments.pacman import drawing
 
         def write_gif(path):
             frames = turns_of_pacman(first.history, agents_count)
-            frames_of["gif"] = drawing.film_game(board, frames, path, title=board.name)
+            count = drawing.film_game(board, frames, path, title=board.name)
+            said[args.gif] = f"saved {args.gif} ({count} frames)"
 
         outputs.append((args.gif, write_gif, None))
     if args.html and first is not None:
@@ -426,19 +426,13 @@ def report(args, board, results, training, seconds) -> None:
         )
 
         def write_html(path):
-            frames_of["html"] = replay.replay_page(
-                board, first.history, data["curve"], heading, path
-            )
+            count = replay.replay_page(board, first.history, data["curve"], heading, path)
+            said[args.html] = f"saved {args.html} ({count} frames)"
 
         outputs.append((args.html, write_html, None))
-    from environments.arguments import write_outputs
-
     write_outputs(outputs)
-    for path, _, saved in outputs:
-        if saved is None:
-            kind = "gif" if path == args.gif else "html"
-            saved = f"saved {path} ({frames_of[kind]} frames)"
-        print(saved)
+    for path, _, _ in outputs:
+        print(said[path])
 
 
 if __name__ == "__main__":
